@@ -1,0 +1,264 @@
+"""`alts-pin` command line: argv in, text and files out, one-line errors.
+
+Every user error (AltsPinError, bad options, unwritable files) ends as exactly one line
+`alts-pin: error: ...` on stderr: exit code 2 for bad command-line usage, 1 for bad input data
+(unknown robot, malformed URDF, unreachable point, ...). Bugs still show their traceback.
+"""
+
+from __future__ import annotations
+
+import argparse
+import re
+import sys
+from collections.abc import Sequence
+
+import numpy as np
+
+from .errors import AltsPinError
+from .robot import KNOWN_ROBOTS, load_robot
+from .tasks import PAPER_ROBOTS, Task, make_task, paper_task
+from .urdfgen import write_robots
+
+PROG = "alts-pin"
+
+
+class _UsageError(Exception):
+    """A command-line usage error (argparse's own, or ours)."""
+
+
+class _Parser(argparse.ArgumentParser):
+    # argparse prints the usage and exits; we want one line and a return code instead.
+    def error(self, message: str) -> None:  # type: ignore[override]
+        raise _UsageError(message)
+
+
+def _build_parser() -> argparse.ArgumentParser:
+    p = _Parser(prog=PROG, description="Via-point trajectory learning on Pinocchio robots.")
+    sub = p.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
+
+    r = sub.add_parser("robots", help="list the known robots, or generate their URDFs")
+    r.add_argument("--generate", action="store_true", help="write the generated URDFs")
+    r.add_argument("--out", default="robots", help="folder for --generate (default: robots)")
+    r.set_defaults(func=_cmd_robots)
+
+    pl = sub.add_parser(
+        "plan",
+        help="resolve a task (IK of its points) and print it",
+        description=(
+            "Resolve a via-point task. A known robot (ur5, scara, planar10) gets the paper's task "
+            "unless --start/--goal are given; any other URDF needs --start, --goal and optionally "
+            "--via-point. A point is comma-separated numbers: joint values (rad or m) of the "
+            "planned joints, or 3 numbers = a Cartesian position (m, world frame) solved by IK."
+        ),
+    )
+    pl.add_argument("--urdf", required=True, metavar="NAME|PATH", help="robot name or URDF file")
+    pl.add_argument("--frame", help="end-effector frame (default: the robot's)")
+    pl.add_argument(
+        "--package-dir",
+        action="append",
+        default=[],
+        metavar="DIR",
+        help="folder to resolve package:// URIs (repeatable)",
+    )
+    pl.add_argument(
+        "--task",
+        choices=("one-via", "two-via"),
+        default="one-via",
+        help="which paper task (default: one-via)",
+    )
+    pl.add_argument(
+        "--via",
+        type=float,
+        action="append",
+        metavar="SECONDS",
+        help="via time in s (repeatable; default 1.5, or 1.15 and 1.60 for two-via)",
+    )
+    pl.add_argument("--start", metavar="VALUES", help="start point, e.g. 0,0,0 or 0.1,0.2,0.3")
+    pl.add_argument("--goal", metavar="VALUES", help="goal point")
+    pl.add_argument(
+        "--via-point",
+        action="append",
+        default=[],
+        metavar="VALUES",
+        help="via point (repeatable, one per --via time; one point may serve every time)",
+    )
+    pl.add_argument(
+        "--joints",
+        metavar="NAMES",
+        help="comma-separated planned joints (default: all joints; others stay at 0)",
+    )
+    pl.add_argument(
+        "--cartesian",
+        action="store_true",
+        help="read 3-value points as Cartesian even when 3 joints are planned",
+    )
+    pl.add_argument("--duration", type=float, default=5.0, help="seconds (default 5)")
+    pl.add_argument("--dt", type=float, default=0.01, help="time step in s (default 0.01)")
+    pl.add_argument("--seed", type=int, default=0, help="seed of the IK restarts (default 0)")
+    pl.set_defaults(func=_cmd_plan)
+    return p
+
+
+# ---- robots ------------------------------------------------------------------------------
+def _cmd_robots(args: argparse.Namespace) -> int:
+    if args.generate:
+        for path in write_robots(args.out):
+            print(f"wrote {path}")
+        return 0
+    for name in KNOWN_ROBOTS:
+        r = load_robot(name)
+        print(f"{name:<10} {r.nq:>2} DOF  frame {r.frame:<6} joints {', '.join(r.joint_names)}")
+    return 0
+
+
+# ---- plan --------------------------------------------------------------------------------
+def _cmd_plan(args: argparse.Namespace) -> int:
+    task = _resolve_task(args)
+    _print_task(task)
+    return 0
+
+
+def _parse_values(text: str, option: str) -> np.ndarray:
+    try:
+        values = [float(x) for x in text.split(",") if x.strip()]
+    except ValueError:
+        raise _UsageError(f"{option}: expected comma-separated numbers, got {text!r}") from None
+    if not values:
+        raise _UsageError(f"{option}: expected comma-separated numbers, got {text!r}")
+    return np.asarray(values)
+
+
+def _resolve_task(args: argparse.Namespace) -> Task:
+    """The task the `plan` arguments describe: a paper preset or a custom task."""
+    robot = load_robot(args.urdf, frame=args.frame, package_dirs=args.package_dir)
+    custom = args.start is not None or args.goal is not None or args.via_point
+    if not custom:
+        if robot.name not in PAPER_ROBOTS:
+            raise _UsageError(
+                f"robot {robot.name!r} has no paper task: give --start, --goal "
+                "(and --via-point with --via) as comma-separated values"
+            )
+        if args.joints or args.cartesian:
+            raise _UsageError("--joints and --cartesian apply only with --start/--goal")
+        if (args.duration, args.dt) != (5.0, 0.01):
+            raise _UsageError("the paper's tasks use --duration 5 --dt 0.01")
+        two_via = args.task == "two-via"
+        return paper_task(robot, args.via, two_via, np.random.default_rng(args.seed))
+
+    if args.task != "one-via":
+        raise _UsageError("--task applies to the paper's tasks, not with --start/--goal")
+    if args.start is None or args.goal is None:
+        raise _UsageError("a custom task needs both --start and --goal")
+    start = _parse_values(args.start, "--start")
+    goal = _parse_values(args.goal, "--goal")
+    points = [_parse_values(v, "--via-point") for v in args.via_point]
+    times = list(args.via or [])
+    if points and not times:
+        if len(points) > 1:
+            raise _UsageError("give one --via SECONDS for each --via-point")
+        times = [1.5]
+    if times and not points:
+        raise _UsageError("--via needs a --via-point for a custom task")
+    if len(points) == 1:
+        points = points * len(times)
+    if len(points) != len(times):
+        raise _UsageError(
+            f"{len(points)} --via-point values for {len(times)} --via times: give one point "
+            "per time, or a single point for every time"
+        )
+    joints = (
+        None if args.joints is None else [j.strip() for j in args.joints.split(",") if j.strip()]
+    )
+    return make_task(
+        robot,
+        start,
+        goal,
+        list(zip(times, points, strict=True)),
+        joints=joints,
+        duration=args.duration,
+        dt=args.dt,
+        rng=np.random.default_rng(args.seed),
+        cartesian=True if args.cartesian else None,
+    )
+
+
+def _print_task(task: Task) -> None:
+    """Print the task: planned joints, each point in joint space (rad) and its FK (mm)."""
+    r = task.robot
+    vias = len(task.vias)
+    print(
+        f"robot {r.name} ({r.nq} DOF), frame {r.frame}; {vias} via point{'s' * (vias != 1)}; "
+        f"duration {task.duration:g} s, dt {task.dt:g} s ({task.n_steps} steps)"
+    )
+    print(f"planned joints: {', '.join(task.joints)}")
+    fixed = [j for j in r.joint_names if j not in task.joints]
+    if fixed:
+        idx = r.joint_indices(fixed)
+        held = ", ".join(f"{j} = {v:g}" for j, v in zip(fixed, task.q_fixed[idx], strict=True))
+        print(f"held joints: {held}")
+    if r.name == "ur5" and r.model.existFrame("base"):
+        print("(the paper gives UR5 points in the URDF's base frame: (-x, -y, z) of these)")
+    rows = [("start", 0.0, task.start, None)]
+    rows += [(f"via {k}", v.t, v.q, v.position) for k, v in enumerate(task.vias, 1)]
+    rows += [("goal", task.duration, task.goal, None)]
+    print(f"{'point':<7} {'t [s]':>6}  {'ee x, y, z [mm] (world)':<28} q [rad]")
+    for label, t, q, landmark in rows:
+        p = r.position(task.full_q(q)) * 1e3
+        xyz = ", ".join(f"{x:8.2f}" for x in p)
+        qs = " ".join(f"{round(x, 6) + 0.0:+.6f}" for x in q)  # no "-0.000000" for -1e-17
+        print(f"{label:<7} {t:6.2f}  {xyz:<28} {qs}")
+        if landmark is not None and np.linalg.norm(p / 1e3 - landmark) > 1e-6:
+            # Should not happen (IK reaches 1e-9 m); say so rather than print a silent mismatch.
+            print(f"        (landmark {', '.join(f'{x * 1e3:.2f}' for x in landmark)} mm)")
+
+
+# ---- entry point -------------------------------------------------------------------------
+_VALUE_OPTIONS = ("--start", "--goal", "--via-point")
+_NEGATIVE = re.compile(r"^-\d|^-\.\d")
+
+
+def _join_negative_values(argv: list[str]) -> list[str]:
+    # argparse takes "--start -0.1,0.2" for two options; glue a value that starts with a minus
+    # sign and a digit to its option ("--start=-0.1,0.2").
+    out: list[str] = []
+    i = 0
+    while i < len(argv):
+        a = argv[i]
+        if a in _VALUE_OPTIONS and i + 1 < len(argv) and _NEGATIVE.match(argv[i + 1]):
+            out.append(f"{a}={argv[i + 1]}")
+            i += 2
+            continue
+        out.append(a)
+        i += 1
+    return out
+
+
+def _error(message: str, code: int) -> int:
+    first = " ".join(str(message).split())  # one line, whatever the message held
+    print(f"{PROG}: error: {first}", file=sys.stderr)
+    return code
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Run the command line; return the exit code (0 ok, 1 bad input, 2 bad usage)."""
+    args_list = list(sys.argv[1:] if argv is None else argv)
+    parser = _build_parser()
+    try:
+        args = parser.parse_args(_join_negative_values(args_list))
+        if args.command is None:
+            raise _UsageError("choose a command: robots or plan (see alts-pin --help)")
+        return args.func(args)
+    except _UsageError as exc:
+        return _error(str(exc), 2)
+    except AltsPinError as exc:
+        return _error(str(exc), 1)
+    except OSError as exc:
+        return _error(f"{exc.strerror or exc}: {exc.filename or ''}".rstrip(": "), 1)
+    except KeyboardInterrupt:
+        return _error("interrupted", 130)
+    except SystemExit as exc:  # --help / --version: argparse's normal exits
+        return exc.code if isinstance(exc.code, int) else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,262 @@
+"""Alternate learning in two spaces (Algorithm 1) and basis learning (Algorithm 2).
+
+`learn` runs PI² / PI²-DP in weight space; when the cost stalls `patience` times in a row it
+re-estimates the basis (k-means → EM-GMM → projection on the phase axis), refits w to the best
+trajectory so far, keeps the new basis only if the refit policy is not worse, and goes on.
+With `basis_learning="none"` it is plain PI²; with "restart" the same trigger and refit happen
+with the basis kept (the control that isolates what the new basis brings).
+"""
+
+from dataclasses import dataclass, field
+from typing import Literal
+
+import numpy as np
+from sklearn.cluster import KMeans
+from sklearn.mixture import GaussianMixture
+from threadpoolctl import threadpool_limits
+
+from . import cost as cost_mod
+from . import pi2
+from .basis import Basis, dominant_kernel
+from .config import Config
+from .dmp import DMP, fit_weights
+
+BasisLearning = Literal["none", "restart", "gmm"]
+
+
+@dataclass(frozen=True)
+class Problem:
+    """A joint-space task as the core sees it: start, goal, via targets, forcing scale."""
+
+    x0: np.ndarray
+    targets: cost_mod.Targets
+    scale: np.ndarray  # (g − x0) with the paper's scaling, else ones
+
+    @property
+    def goal(self) -> np.ndarray:
+        return self.targets.goal
+
+
+@dataclass
+class Rollouts:
+    """A batch of rollouts: basis values φ (K, D, N+1), trajectories, and eq. (31) per step."""
+
+    phi: np.ndarray
+    q: np.ndarray
+    qd: np.ndarray
+    qdd: np.ndarray
+    f: np.ndarray
+    step: np.ndarray  # (K, N) all terms, summed over joints
+    terms: dict  # term → (K,) totals
+
+    @property
+    def total(self) -> np.ndarray:
+        return self.step.sum(axis=-1)
+
+    def take(self, idx) -> "Rollouts":
+        return Rollouts(
+            self.phi[idx],
+            self.q[idx],
+            self.qd[idx],
+            self.qdd[idx],
+            self.f[idx],
+            self.step[idx],
+            {k: v[idx] for k, v in self.terms.items()},
+        )
+
+    @staticmethod
+    def concat(a: "Rollouts", b: "Rollouts") -> "Rollouts":
+        c = np.concatenate
+        return Rollouts(
+            c([a.phi, b.phi]),
+            c([a.q, b.q]),
+            c([a.qd, b.qd]),
+            c([a.qdd, b.qdd]),
+            c([a.f, b.f]),
+            c([a.step, b.step]),
+            {k: c([a.terms[k], b.terms[k]]) for k in a.terms},
+        )
+
+
+@dataclass
+class Space:
+    """The current basis with everything derived from it on the grid."""
+
+    basis: Basis
+    rows: np.ndarray  # G = h B̄, (D, N+1, P)
+    rows_sq: np.ndarray  # |G_t|², (D, N+1)
+    dominant: np.ndarray | None  # PI²-DP: most active kernel per joint and step
+
+    @classmethod
+    def of(cls, dmp: DMP, basis: Basis, dual: bool) -> "Space":
+        rows = dmp.rows(basis)
+        dom = dominant_kernel(dmp.s, basis) if dual else None
+        return cls(basis, rows, np.einsum("dtp,dtp->dt", rows, rows), dom)
+
+
+@dataclass
+class Learned:
+    """What a learning run returns: final policy, its rollout, and the history."""
+
+    basis: Basis
+    w: np.ndarray
+    final: Rollouts  # the noiseless final policy (K = 1)
+    initial: Rollouts  # the noiseless policy before any update
+    history: list = field(default_factory=list)
+    bases: list = field(default_factory=list)
+    rollouts: int = 0
+
+
+def evaluate(dmp: DMP, space: Space, problem: Problem, phi: np.ndarray) -> Rollouts:
+    """Rollouts of basis values φ (K, D, N+1) and their cost, eq. (31) (Algorithm 4)."""
+    f = dmp.h * phi * problem.scale[:, None]
+    q, qd, qdd = dmp.integrate(problem.x0, problem.goal, f)
+    terms = cost_mod.step_costs(q, qd, qdd, f, space.rows_sq, problem.targets)
+    return Rollouts(phi, q, qd, qdd, f, cost_mod.per_step(terms), cost_mod.totals(terms))
+
+
+def policy_phi(space: Space, w: np.ndarray) -> np.ndarray:
+    """φ of the noiseless policy, (1, D, N+1)."""
+    return np.einsum("dtp,dp->dt", space.rows, w)[None]
+
+
+def learn(
+    dmp: DMP,
+    problem: Problem,
+    basis: Basis,
+    w: np.ndarray,
+    config: Config,
+    rng: np.random.Generator,
+    dual: bool,
+    basis_learning: BasisLearning = "none",
+) -> Learned:
+    """Algorithm 1: PI² (dual=False) or PI²-DP updates, alternating with basis learning."""
+    space = Space.of(dmp, basis, dual)
+    window = dmp.transient()
+    cur = evaluate(dmp, space, problem, policy_phi(space, w))
+    out = Learned(basis, w, cur, cur)
+    best = cur
+    pool: Rollouts | None = None
+    stalls, alternations, n_rollouts = 0, 0, 0
+    n_par = space.basis.n_kernels if dual else space.rows.shape[-1]
+    for u in range(config.updates):
+        frac = u / max(config.updates - 1, 1)
+        level = config.noise * config.anneal**frac  # geometric annealing
+        sigma = pi2.noise_sigma(space.rows, problem.scale, window, level, space.dominant)
+        n_new = config.rollouts if pool is None else config.rollouts - config.reuse
+        eps = pi2.sample(rng, n_new, sigma, n_par)
+        phi = policy_phi(space, w) + pi2.perturbation(space.rows, eps, space.dominant)
+        new = evaluate(dmp, space, problem, phi)
+        n_rollouts += n_new
+        pool = new if pool is None else Rollouts.concat(new, pool)
+        P = pi2.probabilities(pi2.cost_to_go(pool.step), config.eliteness)
+        w = w + pi2.update(space.rows, pool.phi, w, P)
+        prev = cur
+        cur = evaluate(dmp, space, problem, policy_phi(space, w))
+        best = _better(best, pool, cur)
+        order = np.argsort(pool.total, kind="stable")
+        elites = pool.take(order[: config.elites])
+        pool = pool.take(order[: config.reuse]) if config.reuse else None
+        J_prev, J = float(prev.total[0]), float(cur.total[0])
+        stalls = stalls + 1 if (J_prev - J) < config.stall * J_prev else 0
+        entry = {
+            "update": u + 1,
+            "cost": J,
+            "rollouts": n_rollouts,
+            "basis_changed": False,
+            "basis_event": None,
+        }
+        out.history.append(entry)
+        if basis_learning == "none" or stalls < config.patience:
+            continue
+        if alternations >= config.alternations:
+            continue
+        stalls, alternations = 0, alternations + 1
+        if basis_learning == "gmm":
+            new_basis = learn_basis(dmp, problem, space.basis, [elites, best], config, rng)
+        else:
+            new_basis = space.basis
+        trial = Space.of(dmp, new_basis, dual)
+        w_new = fit_weights(trial.rows, best.f[0], problem.scale, config.ridge)  # LfD refit
+        refit = evaluate(dmp, trial, problem, policy_phi(trial, w_new))
+        kept = float(refit.total[0]) <= J
+        out.bases.append(
+            {
+                "update": u + 1,
+                "centers": new_basis.centers.tolist(),
+                "widths": new_basis.widths.tolist(),
+                "cost_before": J,
+                "cost_after": float(refit.total[0]),
+                "kept": bool(kept),
+            }
+        )
+        entry["basis_event"] = "kept" if kept else "reverted"
+        entry["basis_changed"] = bool(kept and basis_learning == "gmm")
+        if kept:
+            space, w, cur, pool = trial, w_new, refit, None
+            entry["cost"] = float(refit.total[0])
+            best = _better(best, refit, refit)
+    out.basis, out.w, out.final, out.rollouts = space.basis, w, cur, n_rollouts
+    return out
+
+
+def _better(best: Rollouts, pool: Rollouts, cur: Rollouts) -> Rollouts:
+    """The lowest-cost single trajectory among the best so far, a pool and the current policy."""
+    i = int(np.argmin(pool.total))
+    for cand in (pool.take([i]), cur):
+        if cand.total[0] < best.total[0]:
+            best = cand
+    return best
+
+
+def learn_basis(
+    dmp: DMP,
+    problem: Problem,
+    basis: Basis,
+    elites: list[Rollouts],
+    config: Config,
+    rng: np.random.Generator,
+) -> Basis:
+    """Algorithm 2: per joint, k-means seeds EM-GMM on (s_t, a_f / (τ_x² (g − x0))) of the
+    elites in the transient; each component projected on the phase axis gives (c_j, σ_j).
+
+    Joints that carry no forcing (scale 0) keep their kernels.
+    """
+    window = dmp.transient()
+    s = dmp.s[window]
+    # a_f / (τ² (g − x0)) = h φ / τ²: the function the basis represents, per joint
+    y = np.concatenate([dmp.h[window] * e.phi[:, :, window] for e in elites]) / dmp.tau_x**2
+    n_k = basis.n_kernels
+    centers, widths = basis.centers.copy(), basis.widths.copy()
+    active = problem.scale != 0
+    with threadpool_limits(1):
+        for d in np.flatnonzero(active):  # a handful of sklearn fits, not a hot path
+            pts = np.column_stack([np.tile(s, y.shape[0]), y[:, d, :].ravel()])
+            c, sig = _project(pts, n_k, rng)
+            sig = np.clip(sig, config.width_floor, 1.0)
+            order = np.argsort(c)
+            centers[d], widths[d] = c[order], sig[order]
+    return Basis(centers, widths)
+
+
+def _project(pts: np.ndarray, n_k: int, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
+    """k-means → full-covariance EM-GMM on standardized points → centres and widths on s."""
+    mu, sd = pts.mean(axis=0), pts.std(axis=0)
+    sd = np.where(sd > 0, sd, 1.0)  # a flat forcing has no spread in y: nothing to scale
+    z = (pts - mu) / sd
+    seed = int(rng.integers(2**31 - 1))
+    km = KMeans(n_clusters=n_k, init="k-means++", n_init=1, random_state=seed).fit(z)
+    gmm = GaussianMixture(
+        n_components=n_k,
+        covariance_type="full",
+        means_init=km.cluster_centers_,
+        random_state=seed,
+        reg_covar=1e-6,
+    ).fit(z)
+    vals, vecs = np.linalg.eigh(gmm.covariances_)  # (Γ, 2), (Γ, 2, 2), columns are Υ
+    j = np.argmax(np.abs(vecs[:, 0, :]), axis=-1)  # the eigenvector most aligned with s
+    nu = vals[np.arange(n_k), j]
+    ups_s = vecs[np.arange(n_k), 0, j]
+    sigma = np.sqrt(nu) * np.abs(ups_s) * sd[0]  # |proj_s(√ν Υ)|, back in phase units
+    center = np.clip(gmm.means_[:, 0] * sd[0] + mu[0], 0.0, 1.0)
+    return center, sigma

@@ -1,0 +1,55 @@
+"""Meta-basis functions: per-joint kernel centres `c` and widths `σ` → basis rows `B`."""
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.special import softmax
+
+
+@dataclass(frozen=True)
+class Basis:
+    """Kernel centres and widths on the phase axis, one set per joint: arrays (D, Γ)."""
+
+    centers: np.ndarray
+    widths: np.ndarray
+
+    @property
+    def n_kernels(self) -> int:
+        return self.centers.shape[1]
+
+    def replace_joints(self, other: "Basis", joints: np.ndarray) -> "Basis":
+        """This basis with the kernels of `joints` (a boolean mask over D) taken from `other`."""
+        m = joints[:, None]
+        return Basis(
+            np.where(m, other.centers, self.centers), np.where(m, other.widths, self.widths)
+        )
+
+
+def uniform(n_joints: int, n_kernels: int, lo: float = 0.0, hi: float = 1.0) -> Basis:
+    """Maximum-entropy start (Algorithm 1, line 2): equal widths, centres evenly over [lo, hi]."""
+    c = np.linspace(lo, hi, n_kernels)
+    sigma = 0.5 * (hi - lo) / max(n_kernels - 1, 1)
+    return Basis(np.tile(c, (n_joints, 1)), np.full((n_joints, n_kernels), sigma))
+
+
+def normalized_kernels(s: np.ndarray, basis: Basis) -> np.ndarray:
+    """γ_i(s) of eq. (5), (D, N+1, Γ); a log-domain softmax, so narrow kernels never give 0/0."""
+    z = -0.5 * ((s[None, :, None] - basis.centers[:, None, :]) / basis.widths[:, None, :]) ** 2
+    return softmax(z, axis=-1)
+
+
+def ilwr_rows(s: np.ndarray, basis: Basis) -> np.ndarray:
+    """iLWR rows of eq. (2): B̄ = [γ_1 s … γ_Γ s, γ_1 … γ_Γ], shape (D, N+1, 2Γ)."""
+    gamma = normalized_kernels(s, basis)
+    return np.concatenate([gamma * s[None, :, None], gamma], axis=-1)
+
+
+def lwr_rows(s: np.ndarray, basis: Basis) -> np.ndarray:
+    """LWR rows of eqs. (1), (3): ψ_i s / Σψ, shape (D, N+1, Γ)."""
+    return normalized_kernels(s, basis) * s[None, :, None]
+
+
+def dominant_kernel(s: np.ndarray, basis: Basis) -> np.ndarray:
+    """Index of the most active kernel at each step (PI²-DP), shape (D, N+1)."""
+    z = -0.5 * ((s[None, :, None] - basis.centers[:, None, :]) / basis.widths[:, None, :]) ** 2
+    return np.argmax(z, axis=-1)

@@ -1,0 +1,70 @@
+"""The cost of eq. (31), per term, per time step and per joint.
+
+Control steps j = 0..N−1 carry the running terms; a state cost (via point, terminal) is charged
+to the step whose control produced that state (state j+1 → step j), so the cost-to-go from
+step i sums exactly what the controls from i on can still change (PI², eq. 15).
+"""
+
+from dataclasses import dataclass
+
+import numpy as np
+
+TERMS = ("acceleration", "forcing", "via", "terminal", "basis")
+
+
+@dataclass(frozen=True)
+class CostWeights:
+    """Weights of eq. (31)."""
+
+    acceleration: float = 1e3
+    via: float = 1e10
+    terminal: float = 1e3
+    basis: float = 0.1
+
+
+@dataclass(frozen=True)
+class Targets:
+    """What eq. (31) measures against: goal (D,), via state indices (V,) and values (V, D)."""
+
+    goal: np.ndarray
+    via_index: np.ndarray
+    via_q: np.ndarray
+
+
+def step_costs(
+    q: np.ndarray,
+    qd: np.ndarray,
+    qdd: np.ndarray,
+    f: np.ndarray,
+    rows_sq: np.ndarray,
+    targets: Targets,
+    weights: CostWeights = CostWeights(),
+) -> dict[str, np.ndarray]:
+    """Every term of eq. (31) per control step, each of shape (..., D, N).
+
+    q, qd, qdd, f: (..., D, N+1); rows_sq: |B_j|² per joint and step, (D, N+1).
+    """
+    n = q.shape[-1] - 1
+    terms = {
+        "acceleration": 0.5 * weights.acceleration * qdd[..., :n] ** 2,
+        "forcing": 0.5 * f[..., :n] ** 2,
+        "via": np.zeros_like(q[..., :n]),
+        "terminal": np.zeros_like(q[..., :n]),
+        "basis": np.broadcast_to(weights.basis * rows_sq[:, :n], q[..., :n].shape),
+    }
+    for m, v in zip(targets.via_index, targets.via_q, strict=True):
+        terms["via"][..., m - 1] += weights.via * (q[..., m] - v) ** 2
+    terms["terminal"][..., n - 1] = weights.terminal * (
+        qd[..., n] ** 2 + (q[..., n] - targets.goal) ** 2
+    )
+    return terms
+
+
+def totals(terms: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
+    """Each term summed over joints and steps: shape (...) per term."""
+    return {k: v.sum(axis=(-2, -1)) for k, v in terms.items()}
+
+
+def per_step(terms: dict[str, np.ndarray]) -> np.ndarray:
+    """All terms summed over joints, per control step: (..., N) — what PI² needs."""
+    return sum(v.sum(axis=-2) for v in terms.values())

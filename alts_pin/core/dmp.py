@@ -1,0 +1,165 @@
+"""Batched DMP rollouts on the task grid, and learning from demonstration (LfD).
+
+Transformation system (one form everywhere, see docs/algorithm.md):
+    τ_x² ẍ = α_x (β_x (g − x) − τ_x ẋ) + f,        f = h · B w · (g − x0)
+integrated by semi-implicit Euler from rest. The system is linear and time-invariant in the
+forcing, so a whole batch of rollouts is one IIR filter along the time axis (scipy.signal).
+"""
+
+from dataclasses import dataclass, field
+from typing import Literal
+
+import numpy as np
+from scipy import signal
+
+from . import basis as basis_mod
+from .phase import exponential_phase, gating, linear_phase, time_grid
+
+Kind = Literal["ilwr", "lwr"]
+
+
+@dataclass(frozen=True)
+class DMP:
+    """One DMP per joint sharing a phase: the dynamics, the phase and gating on the grid."""
+
+    kind: Kind
+    duration: float
+    dt: float
+    tau: float  # phase time base (the paper's τ): s(t) = t / (ϱ τ)
+    tau_x: float  # transformation time base: sets how fast the spring-damper settles
+    alpha_x: float = 25.0
+    rho: float = 0.75
+    alpha_h: float = 20.0
+    t: np.ndarray = field(init=False, repr=False)
+    s: np.ndarray = field(init=False, repr=False)
+    h: np.ndarray = field(init=False, repr=False)
+    _ba: tuple = field(init=False, repr=False)
+    _free: np.ndarray = field(init=False, repr=False)
+
+    def __post_init__(self):
+        t = time_grid(self.duration, self.dt)
+        if self.kind == "ilwr":
+            s, h = linear_phase(t, self.tau, self.rho), gating(t, self.tau, self.rho, self.alpha_h)
+        else:  # LWR: exponential phase, α_s = α_x / 3 (Sec. II), no gating: s itself decays
+            s, h = exponential_phase(t, self.tau, self.alpha_x / 3.0), np.ones_like(t)
+        object.__setattr__(self, "t", t)
+        object.__setattr__(self, "s", s)
+        object.__setattr__(self, "h", h)
+        object.__setattr__(self, "_ba", self._filter())
+        object.__setattr__(self, "_free", self._unit_free_response())
+
+    @property
+    def beta_x(self) -> float:
+        return self.alpha_x / 4.0  # critical damping
+
+    @property
+    def n_steps(self) -> int:
+        return len(self.t) - 1
+
+    @property
+    def stiffness(self) -> float:
+        """k of ẍ = −k (x − g) − c ẋ + f / τ_x²."""
+        return self.alpha_x * self.beta_x / self.tau_x**2
+
+    @property
+    def damping(self) -> float:
+        return self.alpha_x / self.tau_x
+
+    def _filter(self) -> tuple[np.ndarray, np.ndarray]:
+        """Transfer function u → e (u = f / τ_x², e = x − g) of one semi-implicit Euler step."""
+        k, c, dt = self.stiffness, self.damping, self.dt
+        # z_{i+1} = Φ z_i + Γ u_i, z = (e, ẋ): ẋ_{i+1} = ẋ_i + dt ẍ_i, e_{i+1} = e_i + dt ẋ_{i+1}
+        phi = np.array([[1 - k * dt * dt, dt * (1 - c * dt)], [-k * dt, 1 - c * dt]])
+        gam = np.array([[dt * dt], [dt]])
+        b, a = signal.ss2tf(phi, gam, np.array([[1.0, 0.0]]), np.zeros((1, 1)))
+        return b[0], a
+
+    # --- basis -------------------------------------------------------------------------------
+    def initial_basis(self, n_joints: int, n_kernels: int) -> basis_mod.Basis:
+        """Evenly spread kernels over the transient t ∈ [0, ϱτ] (maximum entropy)."""
+        if self.kind == "ilwr":
+            return basis_mod.uniform(n_joints, n_kernels)
+        # LWR: centres at the phase of evenly spaced times; widths half the gap to a neighbour
+        c = exponential_phase(
+            np.linspace(0, self.rho * self.tau, n_kernels), self.tau, self.alpha_x / 3
+        )
+        gaps = np.abs(np.diff(c))
+        sigma = 0.5 * np.append(gaps, gaps[-1]) if n_kernels > 1 else np.array([0.5])
+        return basis_mod.Basis(np.tile(c, (n_joints, 1)), np.tile(sigma, (n_joints, 1)))
+
+    def rows(self, b: basis_mod.Basis) -> np.ndarray:
+        """Control rows G = h·B̄ (the matrix multiplying w in eq. 8), shape (D, N+1, P)."""
+        bar = (
+            basis_mod.ilwr_rows(self.s, b) if self.kind == "ilwr" else basis_mod.lwr_rows(self.s, b)
+        )
+        return self.h[None, :, None] * bar
+
+    def transient(self) -> np.ndarray:
+        """Mask of the grid steps in the transient t < ϱτ (where the phase still moves)."""
+        return self.t < self.rho * self.tau
+
+    # --- rollouts ----------------------------------------------------------------------------
+    def integrate(self, x0: np.ndarray, g: np.ndarray, f: np.ndarray):
+        """Trajectories for forcing f (..., D, N+1): q, qd, qdd, same shape, q[..., 0] = x0."""
+        x0, g = np.asarray(x0, float), np.asarray(g, float)
+        u = f / self.tau_x**2
+        b, a = self._ba
+        # forced response from e = 0 at rest; u[..., N] does not enter (b[0] = 0: one-step delay)
+        e = signal.lfilter(b, a, u, axis=-1) + (x0 - g)[:, None] * self._free
+        # written from x0 so that q[..., 0] is the start exactly, not g + (x0 − g)
+        q = x0[:, None] + (e - (x0 - g)[:, None])
+        qd = np.zeros_like(q)
+        qd[..., 1:] = np.diff(q, axis=-1) / self.dt  # exact inverse of e_{i+1} = e_i + dt ẋ_{i+1}
+        qdd = np.empty_like(q)
+        qdd[..., :-1] = np.diff(qd, axis=-1) / self.dt
+        qdd[..., -1] = -self.stiffness * e[..., -1] - self.damping * qd[..., -1] + u[..., -1]
+        return q, qd, qdd
+
+    def _unit_free_response(self) -> np.ndarray:
+        """x − g with no forcing from x − g = 1 at rest, (N+1,); linear in the initial offset."""
+        k, c, dt = self.stiffness, self.damping, self.dt
+        e = np.empty(self.n_steps + 1)
+        x, v = 1.0, 0.0
+        e[0] = x
+        for i in range(self.n_steps):
+            v += dt * (-k * x - c * v)
+            x += dt * v
+            e[i + 1] = x
+        return e
+
+
+def minimum_jerk(x0: np.ndarray, g: np.ndarray, t: np.ndarray, duration: float) -> np.ndarray:
+    """Minimum-jerk positions x0 → g over `duration`, (D, len(t)): the default demonstration."""
+    u = np.clip(t / duration, 0.0, 1.0)
+    blend = 10 * u**3 - 15 * u**4 + 6 * u**5
+    return np.asarray(x0)[:, None] + (np.asarray(g) - np.asarray(x0))[:, None] * blend
+
+
+def demo_derivatives(q: np.ndarray, dt: float) -> tuple[np.ndarray, np.ndarray]:
+    """ẋ, ẍ of a demonstration on the grid by the same differences the integrator uses."""
+    qd = np.zeros_like(q)
+    qd[:, 1:] = np.diff(q, axis=-1) / dt
+    qdd = np.zeros_like(q)
+    qdd[:, :-1] = np.diff(qd, axis=-1) / dt
+    return qd, qdd
+
+
+def target_forcing(dmp: DMP, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray, g: np.ndarray):
+    """Forcing that makes the transformation system follow (q, qd, qdd) exactly, (D, N+1)."""
+    g = np.asarray(g)[:, None]
+    return dmp.tau_x**2 * qdd - dmp.alpha_x * (dmp.beta_x * (g - q) - dmp.tau_x * qd)
+
+
+def fit_weights(rows: np.ndarray, f: np.ndarray, scale: np.ndarray, ridge: float) -> np.ndarray:
+    """LfD by regularized least squares: argmin_w Σ_t (G_t w · scale − f_t)² + λ |w|², (D, P).
+
+    λ is `ridge` times the mean diagonal of GᵀG, so it means the same for any basis. Joints with
+    scale 0 (no forcing) get w = 0.
+    """
+    G = rows[:, :-1, :] * scale[:, None, None]  # steps 0..N−1 move the trajectory
+    gram = np.einsum("dtp,dtq->dpq", G, G)
+    lam = ridge * np.maximum(np.einsum("dpp->d", gram) / gram.shape[-1], 1e-300)
+    eye = np.eye(gram.shape[-1])
+    rhs = np.einsum("dtp,dt->dp", G, f[:, :-1])
+    w = np.linalg.solve(gram + lam[:, None, None] * eye, rhs[..., None])[..., 0]
+    return np.where((scale != 0)[:, None], w, 0.0)

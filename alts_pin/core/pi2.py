@@ -1,0 +1,89 @@
+"""PI² (eqs. 15–20) and PI²-DP: exploration noise, path probabilities and the weight update.
+
+A rollout k is described by its basis value φ_k,t = G_t θ_k,t per joint and step (the forcing
+divided by (g − x0)), where θ_k,t = w + ε_k,t may vary in time (PI²-DP). Everything the update
+needs follows from φ, the rows G and the current w, so reused rollouts from an earlier update
+need no special case.
+"""
+
+import numpy as np
+
+
+def sample(rng: np.random.Generator, k: int, sigma: np.ndarray, n: int) -> np.ndarray:
+    """ε ~ N(0, σ_d²) per rollout, joint and parameter: (K, D, n)."""
+    return rng.standard_normal((k, len(sigma), n)) * sigma[None, :, None]
+
+
+def dual_coefficients(rows: np.ndarray, dominant: np.ndarray) -> np.ndarray:
+    """G_t,i* + G_t,i*+Γ: how one shared ε on A_i* and B_i* moves φ at step t, (D, N+1)."""
+    n_k = rows.shape[-1] // 2
+    a = np.take_along_axis(rows[..., :n_k], dominant[..., None], axis=-1)[..., 0]
+    b = np.take_along_axis(rows[..., n_k:], dominant[..., None], axis=-1)[..., 0]
+    return a + b
+
+
+def perturbation(
+    rows: np.ndarray, eps: np.ndarray, dominant: np.ndarray | None = None
+) -> np.ndarray:
+    """Change of φ by the noise, (K, D, N+1).
+
+    PI²-DP (dominant given, eps (K, D, Γ)): at step t only the most active kernel i* is
+    perturbed, A_i* and B_i* by the same ε_i*. Plain PI² (eps (K, D, P)): ε on every weight,
+    constant over the rollout.
+    """
+    if dominant is None:
+        return np.einsum("dtp,kdp->kdt", rows, eps)
+    idx = np.broadcast_to(dominant[None], (eps.shape[0], *dominant.shape))
+    return np.take_along_axis(eps, idx, axis=-1) * dual_coefficients(rows, dominant)[None]
+
+
+def noise_sigma(
+    rows: np.ndarray,
+    scale: np.ndarray,
+    window: np.ndarray,
+    rms_forcing: float,
+    dominant: np.ndarray | None = None,
+) -> np.ndarray:
+    """Per-joint σ of ε that gives the forcing an RMS perturbation `rms_forcing` over `window`.
+
+    This is the fair protocol: the same forcing-space exploration for every method and basis,
+    whatever a weight means there. Joints with scale 0 cannot be moved and get σ = 0.
+    """
+    if dominant is None:
+        gain2 = np.einsum("dtp,dtp->dt", rows, rows)  # E[(G ε)²] = σ² |G|²
+    else:
+        gain2 = dual_coefficients(rows, dominant) ** 2
+    rms = np.sqrt(gain2[:, window].mean(axis=-1)) * np.abs(scale)
+    return np.divide(rms_forcing, rms, out=np.zeros_like(rms), where=rms > 0)
+
+
+def probabilities(S: np.ndarray, eliteness: float) -> np.ndarray:
+    """Eq. (19) with PI²'s normalisation: softmax over rollouts of −h_e (S − min S)/(max − min)."""
+    lo, hi = S.min(axis=0), S.max(axis=0)
+    z = -eliteness * (S - lo) / np.where(hi > lo, hi - lo, 1.0)
+    e = np.exp(z)
+    return e / e.sum(axis=0)
+
+
+def cost_to_go(step_cost: np.ndarray) -> np.ndarray:
+    """S_k,i = Σ_{j ≥ i} r_k,j (eq. 15 without the ln|H| term, equal for all rollouts), (K, N)."""
+    return np.cumsum(step_cost[:, ::-1], axis=1)[:, ::-1]
+
+
+def update(rows: np.ndarray, phi: np.ndarray, w: np.ndarray, P: np.ndarray) -> np.ndarray:
+    """Δw of eqs. (16)–(20) for rows (D, N+1, P), φ (K, D, N+1), w (D, P), P (K, N).
+
+    Per step, the probability-weighted projected correction (eqs. 16, 18):
+    δw_t = Σ_k P_k,t M_t (θ_k,t − w) with M_t = G_tᵀ G_t / (G_t G_tᵀ)  (R = I), and
+    G_t (θ_k,t − w) = φ_k,t − G_t w. Then the time average of eq. (20), weights (N − t) G_t.
+    """
+    n = P.shape[1]
+    G = rows[:, :n, :]
+    g2 = np.einsum("dtp,dtp->dt", G, G)
+    resid = phi[:, :, :n] - np.einsum("dtp,dp->dt", G, w)[None]
+    a = np.einsum("kt,kdt->dt", P, resid)
+    a = np.divide(a, g2, out=np.zeros_like(a), where=g2 > 1e-300)
+    tw = (n - np.arange(n))[None, :, None] * G  # (N − t) G_t, eq. (20)
+    num = np.einsum("dtp,dtp,dt->dp", tw, G, a)
+    den = tw.sum(axis=1)
+    return np.divide(num, den, out=np.zeros_like(num), where=den > 1e-300)

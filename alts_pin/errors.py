@@ -1,0 +1,21 @@
+"""Exceptions a user can cause; each message says what to do. The CLI prints them on one line."""
+
+
+class AltsPinError(Exception):
+    """Base class of every error caused by user input."""
+
+
+class RobotError(AltsPinError):
+    """Unknown robot name, missing or malformed URDF, unknown frame."""
+
+
+class IKError(AltsPinError):
+    """Inverse kinematics found no configuration within tolerance and limits."""
+
+
+class TaskError(AltsPinError):
+    """A task that cannot be built: wrong sizes, non-finite values, bad times."""
+
+
+class ConfigError(AltsPinError):
+    """An unknown, misspelled or out-of-range planner option."""

@@ -1,0 +1,174 @@
+"""`plan(task, method, seed, **options) -> Result`: composes the learning core with a task."""
+
+import time
+from dataclasses import dataclass
+from importlib import metadata
+
+import numpy as np
+from threadpoolctl import threadpool_limits
+
+from . import demo as demo_mod
+from .core import cost as cost_mod
+from .core.alts import BasisLearning, Problem, learn
+from .core.config import Config
+from .core.dmp import DMP, demo_derivatives, fit_weights, minimum_jerk, target_forcing
+from .errors import ConfigError
+from .result import Result
+from .tasks import Task
+
+
+@dataclass(frozen=True)
+class Method:
+    """A planning method: the policy, the exploration and what happens when the cost stalls."""
+
+    kind: str  # "ilwr" or "lwr"
+    dual: bool  # PI²-DP per-basis exploration, else PI²
+    basis_learning: BasisLearning
+
+
+METHODS = {
+    "lwr-pi2": Method("lwr", False, "none"),
+    "ilwr-pi2": Method("ilwr", True, "none"),
+    "ilwr-pi2-restart": Method("ilwr", True, "restart"),
+    "alts": Method("ilwr", True, "gmm"),
+}
+
+
+def make_dmp(kind: str, task: Task, config: Config) -> DMP:
+    """The DMP for a task: phase time base τ = duration, transformation τ_x = duration / 4."""
+    return DMP(
+        kind,
+        task.duration,
+        task.dt,
+        tau=config.tau or task.duration,
+        tau_x=config.tau_x or task.duration / 4,
+        alpha_x=config.alpha_x,
+        rho=config.rho,
+        alpha_h=config.alpha_h,
+    )
+
+
+def plan(
+    task: Task,
+    method: str = "alts",
+    seed: int = 0,
+    demo: tuple[np.ndarray, np.ndarray] | None = None,
+    **options,
+) -> Result:
+    """Learn a trajectory for `task` with `method`; options are `Config` fields.
+
+    `demo` is a user's demonstration (t (M,), q (M, D)); by default a minimum-jerk motion from
+    start to goal over the task duration. The same seed gives bitwise the same result.
+    """
+    if method not in METHODS:
+        raise ConfigError(f"unknown method {method!r}; known: {', '.join(METHODS)}")
+    config = Config.from_options(**options)
+    m = METHODS[method]
+    t0 = time.perf_counter()
+    with threadpool_limits(1):  # one thread: BLAS/OpenMP oversubscribed the 2 cores here
+        dmp = make_dmp(m.kind, task, config)
+        x0, g = np.asarray(task.start, float), np.asarray(task.goal, float)
+        targets = cost_mod.Targets(
+            g,
+            np.array(task.via_steps, dtype=int),
+            np.array([v.q for v in task.vias]).reshape(-1, len(g)),
+        )
+        problem = Problem(x0, targets, _scale(x0, g, config))
+        basis = dmp.initial_basis(len(g), config.basis)
+        demo_q, w = _imitate(dmp, task, basis, demo, config)
+        out = learn(
+            dmp, problem, basis, w, config, np.random.default_rng(seed), m.dual, m.basis_learning
+        )
+    plan_s = time.perf_counter() - t0
+    fin = out.final
+    q = fin.q[0].T
+    ee = task.robot.positions(task.full_q(q))
+    return Result(
+        robot=task.robot.name,
+        frame=task.robot.frame,
+        joint_names=list(task.joints),
+        method=method,
+        seed=int(seed),
+        config=config.to_dict(),
+        dt=task.dt,
+        duration=task.duration,
+        t=dmp.t.copy(),
+        q=q,
+        qd=fin.qd[0].T,
+        qdd=fin.qdd[0].T,
+        start=x0,
+        goal=g,
+        vias=[
+            {
+                "t": v.t,
+                "q": np.asarray(v.q).tolist(),
+                "position": None if v.position is None else np.asarray(v.position).tolist(),
+            }
+            for v in task.vias
+        ],
+        ee_path=ee,
+        cost={
+            "total": float(fin.total[0]),
+            "terms": {k: float(v[0]) for k, v in fin.terms.items()},
+            "initial": float(out.initial.total[0]),
+        },
+        errors=_errors(task, q, fin.qd[0].T, ee),
+        history=out.history,
+        basis={"centers": out.basis.centers.tolist(), "widths": out.basis.widths.tolist()},
+        bases=out.bases,
+        demo=demo_q.T,
+        q_initial=out.initial.q[0].T,
+        rollouts=out.rollouts,
+        timing={"plan_s": plan_s},
+        versions=_versions(),
+        urdf=str(task.robot.urdf_path) if task.robot.urdf_path else None,
+    )
+
+
+def _scale(x0: np.ndarray, g: np.ndarray, config: Config) -> np.ndarray:
+    """The forcing scale per joint: (g − x0) as in the paper, or 1 without goal scaling."""
+    return g - x0 if config.goal_scaling else np.ones_like(g)
+
+
+def _imitate(dmp: DMP, task: Task, basis, demo, config: Config):
+    """The demonstration on the grid and the LfD weights that reproduce it (Algorithm 1, 3–8).
+
+    A user's demonstration is fitted with its own start and end as (x0, g), so the weights
+    generalise to the task's start and goal as any DMP does.
+    """
+    if demo is None:
+        q = minimum_jerk(task.start, task.goal, dmp.t, task.duration)
+    else:
+        q = demo_mod.on_grid(*demo, dmp.t, len(task.joints))
+    qd, qdd = demo_derivatives(q, task.dt)
+    x0_d, g_d = q[:, 0], q[:, -1]
+    f = target_forcing(dmp, q, qd, qdd, g_d)
+    w = fit_weights(dmp.rows(basis), f, _scale(x0_d, g_d, config), config.ridge)
+    return q, w
+
+
+def _errors(task: Task, q: np.ndarray, qd: np.ndarray, ee: np.ndarray) -> dict:
+    """Via and goal errors in joint space (rad, max over joints) and Cartesian space (mm)."""
+    vias = []
+    for v, m in zip(task.vias, task.via_steps, strict=True):
+        e = {"t": v.t, "joint_rad": float(np.abs(q[m] - v.q).max())}
+        target = v.position if v.position is not None else task.robot.position(task.full_q(v.q))
+        e["cartesian_mm"] = float(1e3 * np.linalg.norm(ee[m] - np.asarray(target)))
+        vias.append(e)
+    goal_xyz = task.robot.position(task.full_q(task.goal))
+    return {
+        "vias": vias,
+        "goal_rad": float(np.abs(q[-1] - task.goal).max()),
+        "goal_velocity": float(np.abs(qd[-1]).max()),
+        "goal_mm": float(1e3 * np.linalg.norm(ee[-1] - goal_xyz)),
+    }
+
+
+def _versions() -> dict:
+    out = {}
+    for dist in ("alts-pin", "pin", "numpy", "scipy", "scikit-learn"):
+        try:
+            out[dist] = metadata.version(dist)
+        except metadata.PackageNotFoundError:
+            out[dist] = None
+    return out

@@ -1,0 +1,458 @@
+"""Tasks as data: start, goal and via points in the joint space of the planned joints.
+
+`paper_task` gives the paper's presets (SCARA, planar10, UR5), `make_task` any task on any robot.
+Cartesian points are turned into joint values in one place, `_resolve_points`, by IK seeded from
+the previous point's solution, so a task stays on one IK branch and is reproducible for a seed.
+Conventions: times in s, joint values in rad (or m for prismatic joints), positions in m in
+Pinocchio's world frame; all of the robot's joints not in `joints` stay at `q_fixed`.
+"""
+
+from __future__ import annotations
+
+import math
+import numbers
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .errors import AltsPinError, IKError, TaskError
+from .robot import Robot, load_robot
+
+__all__ = ["PAPER_ROBOTS", "UR5_SEED", "Task", "Via", "make_task", "paper_task"]
+
+#: Robots with a preset task in the paper.
+PAPER_ROBOTS = ("scara", "planar10", "ur5")
+
+#: Fixed IK seed of the UR5 task: the UR "ready" pose (upper arm up, elbow bent, tool down)
+#: turned π/2 towards the task's side (+y in the world). All three points then lie on this
+#: elbow-up branch and the largest joint move between consecutive points stays below 1.2 rad.
+UR5_SEED = (math.pi / 2, -math.pi / 2, math.pi / 2, -math.pi / 2, -math.pi / 2, 0.0)
+
+# The paper's UR5 points (mm) of tool0 in the URDF's `base` frame (the UR controller's base).
+_UR5_START_MM = (83.88, -175.09, 601.31)
+_UR5_GOAL_MM = (91.23, -630.98, -296.22)
+_UR5_LANDMARK_MM = (-325.92, -552.71, 231.54)
+
+_SCARA = {
+    "joints": ("q1", "q2", "q3"),
+    "start": (0.0, 0.0, 0.0),
+    "goal": (0.7068, 1.17964, 0.0),
+    "via": (0.0, 0.6435, 0.0),
+    "two_via": (((1.15, (0.5, 0.2, 0.0)), (1.60, (0.2, 0.8, 0.0)))),
+}
+_PLANAR10_VIA = (0.3, 0.2, 0.4, 0.2, 0.1, 0.2, 0.2, 0.2, 0.2, 0.2)
+# The paper's planar-10 Cartesian points (2.541, 8.224) and (-0.5281, 6.654) do not fit 10 cm
+# links in cm; read in units of link length (dm) they lie next to the one-via point. In metres:
+_PLANAR10_TWO_VIA = ((1.15, (0.2541, 0.8224, 0.0)), (1.60, (-0.05281, 0.6654, 0.0)))
+
+_GRID_TOL = 1e-6  # how far (in steps) a time may be off the dt grid from rounding
+
+
+def _frozen_array(value: object, what: str) -> np.ndarray:
+    arr = np.array(value, dtype=float)  # a copy: the task must not change under the caller
+    if arr.ndim != 1:
+        raise TaskError(f"{what}: expected a 1-D list of numbers, got shape {arr.shape}")
+    if not np.isfinite(arr).all():
+        raise TaskError(f"{what}: values must be finite, got {arr.tolist()}")
+    arr.setflags(write=False)
+    return arr
+
+
+@dataclass(frozen=True, eq=False)
+class Via:
+    """A via point: time `t` (s), planned-joint values `q`, Cartesian `position` (m) or None.
+
+    `position` is the landmark of a Cartesian via point, or the FK of `q` for a joint one.
+    """
+
+    t: float
+    q: np.ndarray
+    position: np.ndarray | None = None
+
+    def __post_init__(self) -> None:
+        try:
+            t = float(self.t)
+        except (TypeError, ValueError):
+            raise TaskError(f"via time must be a number of seconds, got {self.t!r}") from None
+        if not math.isfinite(t):
+            raise TaskError(f"via time must be finite, got {t}")
+        object.__setattr__(self, "t", t)
+        object.__setattr__(self, "q", _frozen_array(self.q, f"via at {t:g} s"))
+        if self.position is not None:
+            p = _frozen_array(self.position, f"via at {t:g} s, position")
+            if p.shape != (3,):
+                raise TaskError(f"via at {t:g} s: position needs 3 coordinates, got {p.size}")
+            object.__setattr__(self, "position", p)
+
+    def __eq__(self, other: object) -> bool:
+        if not isinstance(other, Via):
+            return NotImplemented
+        same_pos = (self.position is None and other.position is None) or (
+            self.position is not None
+            and other.position is not None
+            and np.array_equal(self.position, other.position)
+        )
+        return self.t == other.t and np.array_equal(self.q, other.q) and same_pos
+
+    __hash__ = None  # type: ignore[assignment]  # arrays: equal-by-value, not hashable
+
+
+@dataclass(frozen=True, eq=False)
+class Task:
+    """Move `joints` of `robot` from `start` to `goal` through `vias` in `duration` s, step `dt`.
+
+    `start`, `goal` and each `Via.q` hold values of the planned joints only (D = len(joints));
+    `q_fixed` (nq,) holds the other joints (default zeros, clipped into the limits).
+    """
+
+    robot: Robot
+    joints: tuple[str, ...]
+    start: np.ndarray
+    goal: np.ndarray
+    vias: tuple[Via, ...] = ()
+    duration: float = 5.0
+    dt: float = 0.01
+    q_fixed: np.ndarray | None = field(default=None)
+
+    def __post_init__(self) -> None:
+        r = self.robot
+        if not isinstance(r, Robot):
+            raise TaskError(f"robot must be a Robot (see load_robot), got {type(r).__name__}")
+        joints = (self.joints,) if isinstance(self.joints, str) else tuple(self.joints)
+        if not joints:
+            raise TaskError("a task needs at least one planned joint")
+        if len(set(joints)) != len(joints):
+            raise TaskError(f"planned joints repeat a name: {', '.join(joints)}")
+        idx = r.joint_indices(joints)  # TaskError on an unknown name
+        object.__setattr__(self, "joints", joints)
+        lo, hi = r.lower[idx], r.upper[idx]
+
+        def planned(value: object, what: str) -> np.ndarray:
+            arr = _frozen_array(value, what)
+            if arr.shape != (len(joints),):
+                raise TaskError(
+                    f"{what}: expected {len(joints)} joint values ({', '.join(joints)}), "
+                    f"got {arr.size}"
+                )
+            _check_limits(arr, lo, hi, joints, what)
+            return arr
+
+        object.__setattr__(self, "start", planned(self.start, "start"))
+        object.__setattr__(self, "goal", planned(self.goal, "goal"))
+
+        if self.q_fixed is None:
+            qf = np.clip(np.zeros(r.nq), r.lower, r.upper)
+        else:
+            qf = r.check_q(self.q_fixed)
+            _check_limits(qf, r.lower, r.upper, r.joint_names, "q_fixed")
+        qf.setflags(write=False)
+        object.__setattr__(self, "q_fixed", qf)
+
+        for name in ("duration", "dt"):
+            value = getattr(self, name)
+            try:
+                value = float(value)
+            except (TypeError, ValueError):
+                raise TaskError(f"{name} must be a number of seconds, got {value!r}") from None
+            if not (math.isfinite(value) and value > 0):
+                raise TaskError(f"{name} must be a positive number of seconds, got {value}")
+            object.__setattr__(self, name, value)
+        steps = self.duration / self.dt
+        if abs(steps - round(steps)) > _GRID_TOL or round(steps) < 2:
+            raise TaskError(
+                f"duration {self.duration:g} s must be a whole number (>= 2) of dt = {self.dt:g} s"
+            )
+
+        vias = (self.vias,) if isinstance(self.vias, Via) else tuple(self.vias)
+        last = 0
+        for v in vias:
+            if not isinstance(v, Via):
+                raise TaskError(f"vias must be Via objects, got {type(v).__name__}")
+            what = f"via at {v.t:g} s"
+            if not 0.0 < v.t < self.duration:
+                raise TaskError(f"{what}: time must lie strictly inside (0, {self.duration:g}) s")
+            k = v.t / self.dt
+            if abs(k - round(k)) > _GRID_TOL:
+                raise TaskError(f"{what}: time is not on the dt = {self.dt:g} s grid")
+            if round(k) <= last:
+                raise TaskError(f"{what}: via times must be strictly increasing")
+            last = round(k)
+            planned(v.q, what)
+        object.__setattr__(self, "vias", vias)
+
+    # ---- helpers -------------------------------------------------------------------------
+    @property
+    def n_joints(self) -> int:
+        """D, the number of planned joints."""
+        return len(self.joints)
+
+    @property
+    def joint_index(self) -> np.ndarray:
+        """Indices of the planned joints into a full configuration q (nq,)."""
+        return self.robot.joint_indices(self.joints)
+
+    @property
+    def n_steps(self) -> int:
+        """N = round(duration / dt)."""
+        return round(self.duration / self.dt)
+
+    @property
+    def via_steps(self) -> tuple[int, ...]:
+        """Grid index m = round(t / dt) of each via point."""
+        return tuple(round(v.t / self.dt) for v in self.vias)
+
+    def full_q(self, qp: object) -> np.ndarray:
+        """Map planned-joint values (..., D) to full configurations (..., nq) using `q_fixed`."""
+        arr = np.asarray(qp, dtype=float)
+        if arr.ndim == 0 or arr.shape[-1] != self.n_joints:
+            raise TaskError(
+                f"expected arrays of {self.n_joints} planned joint values, got shape {arr.shape}"
+            )
+        out = np.broadcast_to(self.q_fixed, (*arr.shape[:-1], self.robot.nq)).copy()
+        out[..., self.joint_index] = arr
+        return out
+
+    def __eq__(self, other: object) -> bool:
+        if not isinstance(other, Task):
+            return NotImplemented
+        return (
+            (self.robot is other.robot or _same_robot(self.robot, other.robot))
+            and self.joints == other.joints
+            and np.array_equal(self.start, other.start)
+            and np.array_equal(self.goal, other.goal)
+            and self.vias == other.vias
+            and self.duration == other.duration
+            and self.dt == other.dt
+            and np.array_equal(self.q_fixed, other.q_fixed)
+        )
+
+    __hash__ = None  # type: ignore[assignment]
+
+
+def _same_robot(a: Robot, b: Robot) -> bool:
+    return (a.name, a.frame, a.urdf_path, a.joint_names) == (
+        b.name,
+        b.frame,
+        b.urdf_path,
+        b.joint_names,
+    )
+
+
+def _check_limits(arr, lo, hi, names, what) -> None:
+    # A small slack: IK results are clipped exactly, hand-written values may round.
+    bad = np.flatnonzero((arr < lo - 1e-9) | (arr > hi + 1e-9))
+    if bad.size:
+        j = int(bad[0])
+        raise TaskError(
+            f"{what}: {names[j]} = {arr[j]:.6g} is outside its limits [{lo[j]:.6g}, {hi[j]:.6g}]"
+        )
+
+
+# ---- Cartesian -> joint: the one place ---------------------------------------------------
+def _is_pose(value: object) -> bool:
+    # Duck-typed pinocchio.SE3, so that only robot.py imports Pinocchio.
+    return hasattr(value, "translation") and hasattr(value, "rotation") and hasattr(value, "act")
+
+
+def _resolve_points(
+    robot: Robot,
+    joints: tuple[str, ...],
+    q_fixed: np.ndarray,
+    points: Sequence[tuple[str, object]],
+    *,
+    cartesian: bool | None,
+    seed: object,
+    rng: np.random.Generator,
+) -> list[tuple[np.ndarray, np.ndarray]]:
+    """Planned-joint values and Cartesian position (m) of each labelled point, in order.
+
+    A point is joint values (D numbers), a Cartesian position (3 numbers; with D == 3 only if
+    `cartesian` is True) or an SE3. Cartesian points are solved by IK moving only `joints`,
+    seeded from `seed` for the first one (default: the previous point, else `q_fixed`) and from
+    the previous point's solution afterwards.
+    """
+    D = len(joints)
+    idx = robot.joint_indices(joints)
+    prev: np.ndarray | None = None
+    seed_full = None if seed is None else _seed_config(robot, idx, q_fixed, seed)
+    out = []
+    for label, value in points:
+        if _is_pose(value):
+            target: object = value
+        else:
+            arr = np.asarray(value, dtype=float)
+            if arr.ndim != 1:
+                raise TaskError(f"{label}: expected a list of numbers, got shape {arr.shape}")
+            if not np.isfinite(arr).all():
+                raise TaskError(f"{label}: values must be finite, got {arr.tolist()}")
+            point_3 = arr.size == 3 and (cartesian is True or (cartesian is None and D != 3))
+            if arr.size == D and not point_3:
+                q = q_fixed.copy()
+                q[idx] = arr
+                out.append((arr.copy(), robot.position(q)))
+                prev = q
+                continue
+            if not point_3:
+                hint = " (3 values are Cartesian only with cartesian=True)" if D == 3 else ""
+                cart = "" if cartesian is False else " or 3 Cartesian coordinates (m)"
+                raise TaskError(
+                    f"{label}: expected {D} joint values ({', '.join(joints)}){cart}, "
+                    f"got {arr.size}{hint}"
+                )
+            target = arr
+        if seed_full is not None:
+            start, seed_full = seed_full, None
+        else:
+            start = prev if prev is not None else q_fixed
+        try:
+            q = robot.ik(target, start, rng, joints=joints)
+        except IKError as exc:
+            raise IKError(f"{label}: {exc}") from None
+        where = target.translation.copy() if _is_pose(target) else np.asarray(target, float)
+        out.append((q[idx].copy(), where))
+        prev = q
+    return out
+
+
+def _seed_config(robot: Robot, idx: np.ndarray, q_fixed: np.ndarray, seed: object) -> np.ndarray:
+    arr = np.asarray(seed, dtype=float)
+    if arr.shape == (robot.nq,):
+        return robot.check_q(arr)
+    if arr.shape == (idx.size,) and np.isfinite(arr).all():
+        q = q_fixed.copy()
+        q[idx] = arr
+        return q
+    raise TaskError(
+        f"IK seed: expected {idx.size} planned or {robot.nq} joint values, got shape {arr.shape}"
+    )
+
+
+def make_task(
+    robot: Robot | str,
+    start: object,
+    goal: object,
+    vias: Sequence[tuple[float, object]] = (),
+    joints: Sequence[str] | None = None,
+    duration: float = 5.0,
+    dt: float = 0.01,
+    rng: np.random.Generator | None = None,
+    *,
+    cartesian: bool | None = None,
+    q_fixed: object = None,
+    seed: object = None,
+) -> Task:
+    """A task on any robot; start, goal and each via value may be joint values or Cartesian.
+
+    `vias` is a list of (t, value) pairs (sorted by time here). A value of D = len(joints)
+    numbers is joint values, of 3 numbers a position (m, world) solved by IK — when D == 3 only
+    with `cartesian=True` (then every 3-value point is Cartesian); `cartesian=False` means joint
+    values only. An SE3 value is a full pose. `joints` defaults to all joints; `seed` (planned
+    or full q) seeds the first IK, `rng` (default seeded 0) the IK restarts.
+    """
+    if isinstance(robot, str):
+        robot = load_robot(robot)
+    joints = tuple(robot.joint_names if joints is None else joints)
+    if isinstance(joints, str):
+        joints = (joints,)
+    robot.joint_indices(joints)  # unknown names fail here, before any IK
+    if q_fixed is None:
+        qf = np.clip(np.zeros(robot.nq), robot.lower, robot.upper)
+    else:
+        qf = robot.check_q(q_fixed)
+    rng = np.random.default_rng(0) if rng is None else rng
+
+    pairs = []
+    for item in vias:
+        try:
+            t, value = item
+            t = float(t)
+        except (TypeError, ValueError):
+            raise TaskError(f"each via must be a (time, value) pair, got {item!r}") from None
+        pairs.append((t, value))
+    pairs.sort(key=lambda p: p[0])  # stable: equal times keep their order (Task rejects them)
+
+    labelled = [("start", start), *((f"via at {t:g} s", v) for t, v in pairs), ("goal", goal)]
+    resolved = _resolve_points(robot, joints, qf, labelled, cartesian=cartesian, seed=seed, rng=rng)
+    (q_start, _), *mid, (q_goal, _) = resolved
+    via_objs = tuple(Via(t, q, p) for (t, _), (q, p) in zip(pairs, mid, strict=True))
+    return Task(robot, joints, q_start, q_goal, via_objs, duration, dt, qf)
+
+
+def paper_task(
+    robot: Robot | str,
+    via: float | Sequence[float] | None = None,
+    two_via: bool = False,
+    rng: np.random.Generator | None = None,
+) -> Task:
+    """The paper's task for `scara`, `planar10` or `ur5` (5 s, dt = 0.01 s).
+
+    One-via: the preset via point at each time in `via` (default 1.5 s). Two-via (scara,
+    planar10): the two preset points, at 1.15 s and 1.60 s or at the two times given in `via`.
+    See docs/robots.md for the presets and how the Cartesian ones are read.
+    """
+    if isinstance(robot, str):
+        robot = load_robot(robot)
+    if robot.name not in PAPER_ROBOTS:
+        raise TaskError(
+            f"the paper has no task for robot {robot.name!r} (it has {', '.join(PAPER_ROBOTS)}); "
+            "build one with make_task or give start/goal/via points"
+        )
+    times = _via_times(via, two_via)
+
+    if robot.name == "scara":
+        if two_via:
+            presets = _SCARA["two_via"]
+            ts = times or tuple(p[0] for p in presets)
+            vias = [(t, q) for t, (_, q) in zip(ts, presets, strict=True)]
+        else:
+            vias = [(t, _SCARA["via"]) for t in times or (1.5,)]
+        return make_task(
+            robot, _SCARA["start"], _SCARA["goal"], vias, _SCARA["joints"], rng=rng, cartesian=False
+        )
+
+    if robot.name == "planar10":
+        joints = tuple(f"q{k}" for k in range(1, 11))
+        if two_via:
+            ts = times or tuple(p[0] for p in _PLANAR10_TWO_VIA)
+            vias = [(t, p) for t, (_, p) in zip(ts, _PLANAR10_TWO_VIA, strict=True)]
+            seed: object = _PLANAR10_VIA  # the redundant arm stays near the one-via posture
+        else:
+            vias = [(t, _PLANAR10_VIA) for t in times or (1.5,)]
+            seed = None
+        return make_task(robot, np.zeros(10), np.full(10, 0.5), vias, joints, rng=rng, seed=seed)
+
+    # ur5
+    if two_via:
+        raise TaskError("the paper has no two-via task for ur5: use --task one-via")
+    if robot.frame != "tool0":
+        raise TaskError(
+            f"the paper's UR5 points are positions of tool0, but the robot was loaded with frame "
+            f"{robot.frame!r}"
+        )
+    try:
+        base = robot.frame_placement("base")
+    except AltsPinError:
+        raise TaskError("ur5: the URDF has no 'base' frame for the paper's points") from None
+
+    def world(mm: tuple[float, float, float]) -> np.ndarray:
+        return base.act(np.asarray(mm, dtype=float) / 1000.0)
+
+    vias = [(t, world(_UR5_LANDMARK_MM)) for t in times or (1.5,)]
+    return make_task(robot, world(_UR5_START_MM), world(_UR5_GOAL_MM), vias, rng=rng, seed=UR5_SEED)
+
+
+def _via_times(via: float | Sequence[float] | None, two_via: bool) -> tuple[float, ...]:
+    """The via times asked for, () for the presets; TaskError on a wrong count."""
+    if via is None:
+        return ()
+    times = (via,) if isinstance(via, numbers.Real) else tuple(via)
+    try:
+        times = tuple(float(t) for t in times)
+    except (TypeError, ValueError):
+        raise TaskError(f"via times must be numbers of seconds, got {via!r}") from None
+    if two_via and len(times) != 2:
+        raise TaskError(f"a two-via task needs two via times, got {len(times)}")
+    if not times:
+        raise TaskError("give at least one via time")
+    return times

@@ -1,0 +1,116 @@
+import numpy as np
+import pytest
+
+from alts_pin.core import alts
+from alts_pin.core.basis import Basis
+from alts_pin.core.config import Config
+from alts_pin.core.cost import Targets
+from alts_pin.core.dmp import DMP, demo_derivatives, fit_weights, minimum_jerk, target_forcing
+from alts_pin.errors import ConfigError
+
+X0 = np.array([0.0, 0.0, 0.0])
+G = np.array([0.7068, 1.17964, 0.0])  # the SCARA goal: q3 does not move
+
+
+def _setup(n_kernels=8):
+    dmp = DMP("ilwr", 5.0, 0.01, 5.0, 1.25)
+    problem = alts.Problem(X0, Targets(G, np.array([150]), np.array([[0.0, 0.6435, 0.0]])), G - X0)
+    basis = dmp.initial_basis(3, n_kernels)
+    demo = minimum_jerk(X0, G, dmp.t, 5.0)
+    w = fit_weights(
+        dmp.rows(basis),
+        target_forcing(dmp, demo, *demo_derivatives(demo, 0.01), G),
+        problem.scale,
+        1e-8,
+    )
+    return dmp, problem, basis, w
+
+
+def _learn(method_learning="none", seed=0, **opts):
+    dmp, problem, basis, w = _setup()
+    cfg = Config.from_options(**{"updates": 60, **opts})
+    return alts.learn(
+        dmp, problem, basis, w, cfg, np.random.default_rng(seed), True, method_learning
+    )
+
+
+def test_pi2_lowers_the_cost_of_a_simple_task():
+    out = _learn(updates=150)
+    j0, j = float(out.initial.total[0]), float(out.final.total[0])
+    assert j < 0.1 * j0
+    assert np.abs(out.final.q[0][:, 150] - [0.0, 0.6435, 0.0]).max() < 0.02
+
+
+def test_plain_pi2_lowers_the_cost_too():
+    dmp, problem, basis, w = _setup()
+    out = alts.learn(dmp, problem, basis, w, Config(updates=60), np.random.default_rng(0), False)
+    assert float(out.final.total[0]) < 0.05 * float(out.initial.total[0])
+
+
+def test_same_seed_same_result_other_seed_other_result():
+    a, b, c = _learn("gmm", 3), _learn("gmm", 3), _learn("gmm", 4)
+    np.testing.assert_array_equal(a.final.q, b.final.q)
+    np.testing.assert_array_equal(a.w, b.w)
+    assert a.history == b.history
+    assert not np.array_equal(a.final.q, c.final.q)
+
+
+def test_a_rejected_basis_leaves_the_policy_unchanged(monkeypatch):
+    useless = lambda dmp, problem, basis, elites, config, rng: Basis(  # noqa: E731
+        np.zeros_like(basis.centers), np.full_like(basis.widths, 0.01)
+    )
+    monkeypatch.setattr(alts, "learn_basis", useless)
+    tried = _learn("gmm", 5, updates=120)
+    plain = _learn("none", 5, updates=120)
+    events = [h["basis_event"] for h in tried.history if h["basis_event"]]
+    assert events and set(events) == {"reverted"}
+    assert all(b["cost_after"] > b["cost_before"] for b in tried.bases)
+    np.testing.assert_array_equal(tried.w, plain.w)  # every update after a revert is as if
+    np.testing.assert_array_equal(tried.final.q, plain.final.q)  # no basis had been tried
+
+
+def test_kept_bases_never_raise_the_cost_and_all_are_recorded():
+    out = _learn("gmm", 1, updates=120)
+    assert out.bases, "the stall trigger never fired"
+    for b in out.bases:
+        assert (b["cost_after"] <= b["cost_before"]) == b["kept"]
+    kept = [b for b in out.bases if b["kept"]]
+    if kept:
+        np.testing.assert_allclose(out.basis.centers, kept[-1]["centers"])
+
+
+def test_restart_control_keeps_the_basis():
+    _, _, basis, _ = _setup()
+    out = _learn("restart", 2, updates=120)
+    assert any(h["basis_event"] for h in out.history)
+    np.testing.assert_array_equal(out.basis.centers, basis.centers)
+
+
+def test_basis_learning_puts_kernels_where_the_forcing_bends():
+    dmp, problem, basis, _ = _setup(n_kernels=6)
+    rng = np.random.default_rng(0)
+    s = dmp.s
+    # forcing shape with a sharp bump around s = 0.4 on joint 1; flat elsewhere
+    shape = 200 * np.exp(-0.5 * ((s - 0.4) / 0.03) ** 2)
+    phi = np.broadcast_to(shape, (4, 3, len(s))) + rng.normal(0, 1, (4, 3, len(s)))
+    fake = alts.Rollouts(phi, *(np.zeros_like(phi),) * 4, np.zeros((4, 500)), {})
+    new = alts.learn_basis(dmp, problem, basis, [fake], Config(basis=6), rng)
+    c, w = new.centers[1], new.widths[1]
+    assert np.all(np.diff(c) >= 0) and c.min() >= 0 and c.max() <= 1
+    assert np.all(w >= Config().width_floor)
+    near = np.abs(c - 0.4) < 0.1
+    assert near.sum() >= 2  # the bump attracts more than its share (6 kernels over [0, 1])
+    np.testing.assert_array_equal(new.centers[2], basis.centers[2])  # q3: g = x0, unchanged
+
+
+def test_config_rejects_unknown_and_bad_options():
+    with pytest.raises(ConfigError, match="did you mean 'rollouts'"):
+        Config.from_options(rolouts=5)
+    with pytest.raises(ConfigError, match="updates must be > 0"):
+        Config(updates=0)
+    with pytest.raises(ConfigError, match="whole number"):
+        Config(basis=2.5)
+    with pytest.raises(ConfigError, match="reuse"):
+        Config(rollouts=4, reuse=4)
+    with pytest.raises(ConfigError, match="finite"):
+        Config(noise=float("nan"))
