@@ -11,10 +11,15 @@ import argparse
 import re
 import sys
 from collections.abc import Sequence
+from dataclasses import fields
 
 import numpy as np
 
+from . import demo as demo_mod
+from .core.config import Config
 from .errors import AltsPinError
+from .planner import METHODS, plan
+from .result import Result
 from .robot import KNOWN_ROBOTS, load_robot
 from .tasks import PAPER_ROBOTS, Task, make_task, paper_task
 from .urdfgen import write_robots
@@ -43,9 +48,10 @@ def _build_parser() -> argparse.ArgumentParser:
 
     pl = sub.add_parser(
         "plan",
-        help="resolve a task (IK of its points) and print it",
+        help="plan a via-point trajectory (or, with --task-only, resolve and print the task)",
         description=(
-            "Resolve a via-point task. A known robot (ur5, scara, planar10) gets the paper's task "
+            "Plan a via-point trajectory. A known robot (ur5, scara, planar10) gets the paper's "
+            "task "
             "unless --start/--goal are given; any other URDF needs --start, --goal and optionally "
             "--via-point. A point is comma-separated numbers: joint values (rad or m) of the "
             "planned joints, or 3 numbers = a Cartesian position (m, world frame) solved by IK."
@@ -94,7 +100,26 @@ def _build_parser() -> argparse.ArgumentParser:
     )
     pl.add_argument("--duration", type=float, default=5.0, help="seconds (default 5)")
     pl.add_argument("--dt", type=float, default=0.01, help="time step in s (default 0.01)")
-    pl.add_argument("--seed", type=int, default=0, help="seed of the IK restarts (default 0)")
+    pl.add_argument("--ik-seed", type=int, default=0, help="seed of the IK restarts (default 0)")
+    pl.add_argument("--task-only", action="store_true", help="print the resolved task, no plan")
+    g = pl.add_argument_group("planner")
+    g.add_argument("--method", choices=tuple(METHODS), default="alts", help="default: alts")
+    g.add_argument("--seed", type=int, default=0, help="seed of every random draw (default 0)")
+    g.add_argument("--updates", type=int, help=f"PI² updates (default {Config.updates})")
+    g.add_argument("--rollouts", type=int, help=f"rollouts per update (default {Config.rollouts})")
+    g.add_argument("--basis", type=int, help=f"kernels Γ per joint (default {Config.basis})")
+    g.add_argument(
+        "--noise", type=float, help=f"RMS forcing exploration (default {Config.noise:g})"
+    )
+    g.add_argument(
+        "--set",
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        help="any other planner option, e.g. --set anneal=0.05 (see docs/algorithm.md)",
+    )
+    g.add_argument("--demo", metavar="CSV", help="demonstration: columns t, q1..qD (header ok)")
+    g.add_argument("--json", metavar="PATH", help="write the result as JSON")
     pl.set_defaults(func=_cmd_plan)
     return p
 
@@ -115,7 +140,66 @@ def _cmd_robots(args: argparse.Namespace) -> int:
 def _cmd_plan(args: argparse.Namespace) -> int:
     task = _resolve_task(args)
     _print_task(task)
+    if args.task_only:
+        return 0
+    options = _planner_options(args)
+    demo = demo_mod.read_csv(args.demo) if args.demo else None
+    result = plan(task, args.method, seed=args.seed, demo=demo, **options)
+    _print_result(result)
+    if args.json:
+        print(f"wrote {result.to_json(args.json)}")
     return 0
+
+
+def _planner_options(args: argparse.Namespace) -> dict:
+    """Config options from the flags and --set KEY=VALUE (typed by the Config field)."""
+    options = {k: getattr(args, k) for k in ("updates", "rollouts", "basis", "noise")}
+    options = {k: v for k, v in options.items() if v is not None}
+    types = {f.name: f.type for f in fields(Config)}
+    for item in args.set:
+        key, sep, text = item.partition("=")
+        key = key.strip().replace("-", "_")
+        if not sep:
+            raise _UsageError(f"--set: expected KEY=VALUE, got {item!r}")
+        if key not in types:
+            Config.from_options(**{key: None})  # raises the unknown-option error with a hint
+        options[key] = _typed(text.strip(), types[key], key)
+    return options
+
+
+def _typed(text: str, kind: object, key: str) -> object:
+    if text.lower() in ("none", "default") and "None" in str(kind):
+        return None
+    if kind in (bool, "bool"):
+        if text.lower() in ("1", "true", "yes", "on"):
+            return True
+        if text.lower() in ("0", "false", "no", "off"):
+            return False
+        raise _UsageError(f"--set {key}: expected true or false, got {text!r}")
+    try:
+        return int(text) if kind in (int, "int") else float(text)
+    except ValueError:
+        raise _UsageError(f"--set {key}: expected a number, got {text!r}") from None
+
+
+def _print_result(r: Result) -> None:
+    """A short summary: method, updates, basis changes, cost terms, errors, wall time."""
+    events = [h["basis_event"] for h in r.history if h["basis_event"]]
+    kept, reverted = events.count("kept"), events.count("reverted")
+    what = "basis changes" if r.method == "alts" else "restarts"
+    changes = f"; {what} {kept} kept / {reverted} reverted" if events else ""
+    print(
+        f"\n{r.method}, seed {r.seed}: {len(r.history)} updates, {r.rollouts} rollouts{changes}; "
+        f"{r.timing['plan_s']:.2f} s"
+    )
+    terms = "  ".join(f"{k} {v:.3e}" for k, v in r.cost["terms"].items())
+    print(f"cost {r.cost['total']:.4e} (demonstration {r.cost['initial']:.3e}): {terms}")
+    for v in r.errors["vias"]:
+        print(f"via at {v['t']:.2f} s: {v['joint_rad']:.2e} rad, {v['cartesian_mm']:.3f} mm")
+    e = r.errors
+    print(
+        f"goal: {e['goal_rad']:.2e} rad, |qd| {e['goal_velocity']:.2e} rad/s, {e['goal_mm']:.3f} mm"
+    )
 
 
 def _parse_values(text: str, option: str) -> np.ndarray:
@@ -143,7 +227,7 @@ def _resolve_task(args: argparse.Namespace) -> Task:
         if (args.duration, args.dt) != (5.0, 0.01):
             raise _UsageError("the paper's tasks use --duration 5 --dt 0.01")
         two_via = args.task == "two-via"
-        return paper_task(robot, args.via, two_via, np.random.default_rng(args.seed))
+        return paper_task(robot, args.via, two_via, np.random.default_rng(args.ik_seed))
 
     if args.task != "one-via":
         raise _UsageError("--task applies to the paper's tasks, not with --start/--goal")
@@ -177,7 +261,7 @@ def _resolve_task(args: argparse.Namespace) -> Task:
         joints=joints,
         duration=args.duration,
         dt=args.dt,
-        rng=np.random.default_rng(args.seed),
+        rng=np.random.default_rng(args.ik_seed),
         cartesian=True if args.cartesian else None,
     )
 

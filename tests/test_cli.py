@@ -1,5 +1,6 @@
 """The `alts-pin` command line: listing, generating, resolving tasks, one-line errors."""
 
+import json
 import os
 import re
 import subprocess
@@ -49,7 +50,7 @@ def test_robots_generate(tmp_path, capfd):
 
 
 def test_plan_ur5_prints_joint_task(capfd):
-    assert main(["plan", "--urdf", "ur5", "--via", "1.5"]) == 0
+    assert main(["plan", "--task-only", "--urdf", "ur5", "--via", "1.5"]) == 0
     cap = capfd.readouterr()
     assert cap.err == ""
     rows = _rows(cap.out)
@@ -63,7 +64,7 @@ def test_plan_ur5_prints_joint_task(capfd):
 
 
 def test_plan_scara_two_via(capfd):
-    assert main(["plan", "--urdf", "scara", "--task", "two-via"]) == 0
+    assert main(["plan", "--task-only", "--urdf", "scara", "--task", "two-via"]) == 0
     out = capfd.readouterr().out
     rows = _rows(out)
     assert rows["via 1"][1] == pytest.approx([0.5, 0.2, 0.0])
@@ -74,13 +75,13 @@ def test_plan_scara_two_via(capfd):
 def test_plan_custom_points_on_foreign_urdf(tmp_path, capfd):
     p = tmp_path / "three.urdf"
     p.write_text(planar_urdf(3, 0.1))
-    args = ["plan", "--urdf", str(p), "--start", "0,0,0", "--goal", "0.5,0.5,0.5"]
+    args = ["plan", "--task-only", "--urdf", str(p), "--start", "0,0,0", "--goal", "0.5,0.5,0.5"]
     # 3 planned joints: 3 values are joint values ...
     assert main([*args, "--via-point", "0.1,0.2,0.3", "--via", "1"]) == 0
     rows = _rows(capfd.readouterr().out)
     assert rows["via 1"][1] == pytest.approx([0.1, 0.2, 0.3])
     # ... unless --cartesian: then every 3-value point is a position in m.
-    cart = ["plan", "--urdf", str(p), "--cartesian", "--start", "0.3,0,0"]
+    cart = ["plan", "--task-only", "--urdf", str(p), "--cartesian", "--start", "0.3,0,0"]
     assert main([*cart, "--goal", "0.2,0.1,0", "--via-point", "0.25,-0.05,0", "--via", "2"]) == 0
     rows = _rows(capfd.readouterr().out)
     assert rows["via 1"][0] == pytest.approx([250.0, -50.0, 0.0], abs=0.01)
@@ -88,7 +89,18 @@ def test_plan_custom_points_on_foreign_urdf(tmp_path, capfd):
 
 def test_plan_negative_values_and_subset(capfd):
     code = main(
-        ["plan", "--urdf", "scara", "--joints", "q1,q2", "--start", "-0.1,0.2", "--goal", "0.3,0.4"]
+        [
+            "plan",
+            "--task-only",
+            "--urdf",
+            "scara",
+            "--joints",
+            "q1,q2",
+            "--start",
+            "-0.1,0.2",
+            "--goal",
+            "0.3,0.4",
+        ]
     )
     assert code == 0
     out = capfd.readouterr().out
@@ -191,3 +203,33 @@ def test_subprocess_errors_are_one_line(tmp_path):
         assert "Traceback" not in proc.stderr
         assert pattern in _one_error_line(proc.stderr)
         assert proc.stdout == ""
+
+
+def test_plan_prints_a_summary_and_writes_json(tmp_path, capfd):
+    out = tmp_path / "r.json"
+    args = ["plan", "--urdf", "scara", "--via", "1.5", "--method", "ilwr-pi2", "--updates", "15"]
+    assert main([*args, "--set", "anneal=0.1", "--json", str(out)]) == 0
+    text = capfd.readouterr().out
+    assert "ilwr-pi2, seed 0: 15 updates" in text
+    assert re.search(r"cost \d\.\d+e\+\d+ \(demonstration", text)
+    assert re.search(r"via at 1\.50 s: \S+ rad, \S+ mm", text) and "goal:" in text
+    raw = json.loads(out.read_text())
+    assert raw["method"] == "ilwr-pi2" and raw["config"]["anneal"] == 0.1
+    assert raw["config"]["updates"] == 15 and len(raw["history"]) == 15
+
+
+@pytest.mark.parametrize(
+    ("extra", "pattern"),
+    [
+        (["--set", "anneel=0.1"], r"unknown option 'anneel'; did you mean 'anneal'"),
+        (["--set", "anneal"], r"expected KEY=VALUE"),
+        (["--set", "anneal=abc"], r"anneal: expected a number"),
+        (["--updates", "0"], r"updates must be > 0"),
+        (["--method", "pi2"], r"invalid choice"),
+        (["--demo", "/nonexistent.csv"], r"demonstration file .* not found"),
+    ],
+)
+def test_bad_planner_options_get_one_line(extra, pattern, capfd):
+    code = main(["plan", "--urdf", "scara", *extra])
+    err = capfd.readouterr().err
+    assert code != 0 and err.count("\n") == 1 and re.search(pattern, err), err

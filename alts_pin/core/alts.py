@@ -17,11 +17,12 @@ from threadpoolctl import threadpool_limits
 
 from . import cost as cost_mod
 from . import pi2
-from .basis import Basis, dominant_kernel
+from .basis import Basis, dominant_kernel, uniform_width
 from .config import Config
 from .dmp import DMP, fit_weights
 
 BasisLearning = Literal["none", "restart", "gmm"]
+_POINTS = 800  # at most this many (s, a_f) points per joint go into k-means and EM-GMM
 
 
 @dataclass(frozen=True)
@@ -63,6 +64,13 @@ class Rollouts:
             self.step[idx],
             {k: v[idx] for k, v in self.terms.items()},
         )
+
+    def rebased(self, old: "Space", new: "Space") -> "Rollouts":
+        """The same rollouts with eq. (31)'s basis term priced on another basis."""
+        n = self.step.shape[-1]
+        delta = cost_mod.CostWeights().basis * (new.rows_sq - old.rows_sq)[:, :n].sum(axis=0)
+        terms = dict(self.terms, basis=self.terms["basis"] + delta.sum())
+        return Rollouts(self.phi, self.q, self.qd, self.qdd, self.f, self.step + delta, terms)
 
     @staticmethod
     def concat(a: "Rollouts", b: "Rollouts") -> "Rollouts":
@@ -193,7 +201,10 @@ def learn(
         entry["basis_event"] = "kept" if kept else "reverted"
         entry["basis_changed"] = bool(kept and basis_learning == "gmm")
         if kept:
-            space, w, cur, pool = trial, w_new, refit, None
+            # φ and the trajectory costs of the reused rollouts do not depend on the basis:
+            # keep them (same rollout budget as without a change), re-priced on the new basis.
+            pool = pool.rebased(space, trial) if pool is not None else None
+            space, w, cur = trial, w_new, refit
             entry["cost"] = float(refit.total[0])
             best = _better(best, refit, refit)
     out.basis, out.w, out.final, out.rollouts = space.basis, w, cur, n_rollouts
@@ -222,10 +233,14 @@ def learn_basis(
 
     Joints that carry no forcing (scale 0) keep their kernels.
     """
-    window = dmp.transient()
+    window = np.flatnonzero(dmp.transient())
+    phi = np.concatenate([e.phi for e in elites])
+    # The elites' curves nearly coincide: every `stride`-th step keeps ≤ _POINTS points per
+    # joint, the same shape at a third of the EM cost.
+    window = window[:: max(1, len(window) * len(phi) // _POINTS)]
     s = dmp.s[window]
     # a_f / (τ² (g − x0)) = h φ / τ²: the function the basis represents, per joint
-    y = np.concatenate([dmp.h[window] * e.phi[:, :, window] for e in elites]) / dmp.tau_x**2
+    y = dmp.h[window] * phi[:, :, window] / dmp.tau_x**2
     n_k = basis.n_kernels
     centers, widths = basis.centers.copy(), basis.widths.copy()
     active = problem.scale != 0
@@ -233,7 +248,7 @@ def learn_basis(
         for d in np.flatnonzero(active):  # a handful of sklearn fits, not a hot path
             pts = np.column_stack([np.tile(s, y.shape[0]), y[:, d, :].ravel()])
             c, sig = _project(pts, n_k, rng)
-            sig = np.clip(sig, config.width_floor, 1.0)
+            sig = np.clip(sig, config.width_floor * uniform_width(n_k), 1.0)
             order = np.argsort(c)
             centers[d], widths[d] = c[order], sig[order]
     return Basis(centers, widths)

@@ -25,11 +25,17 @@ class Basis:
         )
 
 
-def uniform(n_joints: int, n_kernels: int, lo: float = 0.0, hi: float = 1.0) -> Basis:
-    """Maximum-entropy start (Algorithm 1, line 2): equal widths, centres evenly over [lo, hi]."""
-    c = np.linspace(lo, hi, n_kernels)
-    sigma = 0.5 * (hi - lo) / max(n_kernels - 1, 1)
-    return Basis(np.tile(c, (n_joints, 1)), np.full((n_joints, n_kernels), sigma))
+def uniform_width(n_kernels: int) -> float:
+    """Width of the maximum-entropy kernels on [0, 1]: half their spacing."""
+    return 0.5 / max(n_kernels - 1, 1)
+
+
+def uniform(n_joints: int, n_kernels: int) -> Basis:
+    """Maximum-entropy start (Algorithm 1, line 2): equal widths, centres evenly over [0, 1]."""
+    c = np.linspace(0.0, 1.0, n_kernels)
+    return Basis(
+        np.tile(c, (n_joints, 1)), np.full((n_joints, n_kernels), uniform_width(n_kernels))
+    )
 
 
 def normalized_kernels(s: np.ndarray, basis: Basis) -> np.ndarray:

@@ -21,7 +21,7 @@ class Config:
     stall: float = 1e-3  # relative cost decrease below which an update counts as a stall
     patience: int = 3  # stalls in a row that trigger basis learning (Algorithm 1, line 13)
     alternations: int = 10  # MaxIter: at most this many basis-learning steps
-    width_floor: float = 0.01  # smallest learned kernel width, in phase units
+    width_floor: float = 0.5  # smallest learned width, as a fraction of the uniform width
     goal_scaling: bool = True  # forcing × (g − x0) as in the paper; False: forcing × 1
     ridge: float = 1e-8  # LfD regularisation, relative to the mean diagonal of GᵀG
     alpha_x: float = 25.0  # spring-damper gain; β_x = α_x / 4 (critical damping)

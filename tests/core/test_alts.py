@@ -2,7 +2,7 @@ import numpy as np
 import pytest
 
 from alts_pin.core import alts
-from alts_pin.core.basis import Basis
+from alts_pin.core.basis import Basis, uniform_width
 from alts_pin.core.config import Config
 from alts_pin.core.cost import Targets
 from alts_pin.core.dmp import DMP, demo_derivatives, fit_weights, minimum_jerk, target_forcing
@@ -97,7 +97,7 @@ def test_basis_learning_puts_kernels_where_the_forcing_bends():
     new = alts.learn_basis(dmp, problem, basis, [fake], Config(basis=6), rng)
     c, w = new.centers[1], new.widths[1]
     assert np.all(np.diff(c) >= 0) and c.min() >= 0 and c.max() <= 1
-    assert np.all(w >= Config().width_floor)
+    assert np.all(w >= Config().width_floor * uniform_width(6))
     near = np.abs(c - 0.4) < 0.1
     assert near.sum() >= 2  # the bump attracts more than its share (6 kernels over [0, 1])
     np.testing.assert_array_equal(new.centers[2], basis.centers[2])  # q3: g = x0, unchanged
@@ -114,3 +114,23 @@ def test_config_rejects_unknown_and_bad_options():
         Config(rollouts=4, reuse=4)
     with pytest.raises(ConfigError, match="finite"):
         Config(noise=float("nan"))
+
+
+@pytest.mark.parametrize("learning", ["none", "restart", "gmm"])
+def test_every_method_spends_the_same_rollout_budget(learning):
+    out = _learn(learning, 0, updates=120)
+    cfg = Config(updates=120)
+    assert out.rollouts == cfg.rollouts + 119 * (cfg.rollouts - cfg.reuse)
+    assert out.history[-1]["rollouts"] == out.rollouts
+
+
+def test_reused_rollouts_are_repriced_exactly_on_a_new_basis():
+    dmp, problem, basis, w = _setup()
+    old = alts.Space.of(dmp, basis, True)
+    new_basis = Basis(basis.centers * 0.9, basis.widths * 0.7)
+    new = alts.Space.of(dmp, new_basis, True)
+    phi = alts.policy_phi(old, w) + np.random.default_rng(0).normal(0, 5, (4, 3, 501))
+    moved = alts.evaluate(dmp, old, problem, phi).rebased(old, new)
+    fresh = alts.evaluate(dmp, new, problem, phi)
+    np.testing.assert_allclose(moved.step, fresh.step, rtol=1e-12)
+    np.testing.assert_allclose(moved.terms["basis"], fresh.terms["basis"], rtol=1e-12)
