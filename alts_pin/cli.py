@@ -146,6 +146,8 @@ def _cmd_plan(args: argparse.Namespace) -> int:
     demo = demo_mod.read_csv(args.demo) if args.demo else None
     result = plan(task, args.method, seed=args.seed, demo=demo, **options)
     _print_result(result)
+    for text in result.warnings:
+        print(f"{PROG}: warning: {text}", file=sys.stderr)
     if args.json:
         print(f"wrote {result.to_json(args.json)}")
     return 0

@@ -74,6 +74,7 @@ def plan(
             np.array([v.q for v in task.vias]).reshape(-1, len(g)),
         )
         problem = Problem(x0, targets, _scale(x0, g, config))
+        warnings = _unreachable_vias(task, problem.scale)
         basis = dmp.initial_basis(len(g), config.basis)
         demo_q, w = _imitate(dmp, task, basis, demo, config)
         out = learn(
@@ -122,12 +123,27 @@ def plan(
         timing={"plan_s": plan_s},
         versions=_versions(),
         urdf=str(task.robot.urdf_path) if task.robot.urdf_path else None,
+        warnings=warnings,
     )
 
 
 def _scale(x0: np.ndarray, g: np.ndarray, config: Config) -> np.ndarray:
     """The forcing scale per joint: (g − x0) as in the paper, or 1 without goal scaling."""
     return g - x0 if config.goal_scaling else np.ones_like(g)
+
+
+def _unreachable_vias(task: Task, scale: np.ndarray) -> list[str]:
+    """Say which joints cannot move at all (scale 0: g = x0) although a via asks them to."""
+    out = []
+    for d in np.flatnonzero(scale == 0):
+        off = max((abs(v.q[d] - task.start[d]) for v in task.vias), default=0.0)
+        if off > 1e-9:
+            out.append(
+                f"joint {task.joints[d]} starts where it ends, so the paper's (g - x0) forcing "
+                f"scale gives it no forcing and it cannot reach its via point(s) ({off:.3g} away); "
+                "plan with goal_scaling=False (--set goal_scaling=false)"
+            )
+    return out
 
 
 def _imitate(dmp: DMP, task: Task, basis, demo, config: Config):

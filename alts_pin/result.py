@@ -46,6 +46,8 @@ class Result:
     timing: dict = field(default_factory=dict)
     versions: dict = field(default_factory=dict)
     urdf: str | None = None  # the URDF file for robots loaded from a path
+    warnings: list[str] = field(default_factory=list)  # what the user should know, e.g. a joint
+    # that cannot reach its via point
 
     def to_dict(self) -> dict:
         d = asdict(self)

@@ -146,3 +146,19 @@ def test_scara_ilwr_pi2_beats_lwr_pi2_over_via_times(scara):
         ]
         mean[method] = np.mean(costs)
     assert mean["ilwr-pi2"] < 0.8 * mean["lwr-pi2"], mean
+
+
+def test_a_joint_that_cannot_reach_its_via_is_reported_and_goal_scaling_off_fixes_it(scara):
+    from alts_pin import make_task
+
+    task = make_task(
+        scara, [0.0, 0.0, 0.0], [0.5, 0.5, 0.0], [(1.5, [0.1, 0.2, 0.3])], joints=("q1", "q2", "q3")
+    )
+    res = plan(task, "ilwr-pi2", seed=0)
+    assert len(res.warnings) == 1 and "q3" in res.warnings[0]
+    assert "goal_scaling=False" in res.warnings[0]
+    assert abs(res.q[150, 2]) < 1e-12  # no forcing at all on q3: it stays put
+    fixed = plan(task, "ilwr-pi2", seed=0, goal_scaling=False)
+    assert fixed.warnings == []
+    assert np.abs(fixed.q[150] - [0.1, 0.2, 0.3]).max() < 2e-3
+    assert np.abs(fixed.q[-1] - task.goal).max() < 1e-3
