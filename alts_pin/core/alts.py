@@ -180,35 +180,44 @@ def learn(
         if alternations >= config.alternations:
             continue
         stalls, alternations = 0, alternations + 1
-        if basis_learning == "gmm":
-            new_basis = learn_basis(dmp, problem, space.basis, [elites, best], config, rng)
-        else:
-            new_basis = space.basis
-        trial = Space.of(dmp, new_basis, dual)
-        w_new = fit_weights(trial.rows, best.f[0], problem.scale, config.ridge)  # LfD refit
-        refit = evaluate(dmp, trial, problem, policy_phi(trial, w_new))
-        kept = float(refit.total[0]) <= J
+        trial, w_new, refit = _try_basis(
+            dmp, problem, space, best, elites, config, rng, basis_learning, dual
+        )
+        J_new = float(refit.total[0])
+        kept = J_new <= J  # monotone improvement, enforced: a worse basis is reverted
         out.bases.append(
             {
                 "update": u + 1,
-                "centers": new_basis.centers.tolist(),
-                "widths": new_basis.widths.tolist(),
+                "centers": trial.basis.centers.tolist(),
+                "widths": trial.basis.widths.tolist(),
                 "cost_before": J,
-                "cost_after": float(refit.total[0]),
-                "kept": bool(kept),
+                "cost_after": J_new,
+                "kept": kept,
             }
         )
         entry["basis_event"] = "kept" if kept else "reverted"
-        entry["basis_changed"] = bool(kept and basis_learning == "gmm")
+        entry["basis_changed"] = kept and basis_learning == "gmm"
         if kept:
             # φ and the trajectory costs of the reused rollouts do not depend on the basis:
             # keep them (same rollout budget as without a change), re-priced on the new basis.
             pool = pool.rebased(space, trial) if pool is not None else None
             space, w, cur = trial, w_new, refit
-            entry["cost"] = float(refit.total[0])
+            entry["cost"] = J_new
             best = _better(best, refit, refit)
     out.basis, out.w, out.final, out.rollouts = space.basis, w, cur, n_rollouts
     return out
+
+
+def _try_basis(dmp, problem, space, best, elites, config, rng, basis_learning, dual):
+    """A candidate basis (learned, or the same for the restart control) and the LfD refit of
+    the best trajectory so far on it: (space, w, noiseless rollout)."""
+    if basis_learning == "gmm":
+        basis = learn_basis(dmp, problem, space.basis, [elites, best], config, rng)
+    else:
+        basis = space.basis
+    trial = Space.of(dmp, basis, dual)
+    w = fit_weights(trial.rows, best.f[0], problem.scale, config.ridge)
+    return trial, w, evaluate(dmp, trial, problem, policy_phi(trial, w))
 
 
 def _better(best: Rollouts, pool: Rollouts, cur: Rollouts) -> Rollouts:
