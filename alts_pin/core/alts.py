@@ -246,7 +246,7 @@ def learn_basis(
     phi = np.concatenate([e.phi for e in elites])
     # The elites' curves nearly coincide: every `stride`-th step keeps ≤ _POINTS points per
     # joint, the same shape at a third of the EM cost.
-    window = window[:: max(1, len(window) * len(phi) // _POINTS)]
+    window = window[:: -(-len(window) * len(phi) // _POINTS)]  # ceil: at most _POINTS
     s = dmp.s[window]
     # a_f / (τ² (g − x0)) = h φ / τ²: the function the basis represents, per joint
     y = dmp.h[window] * phi[:, :, window] / dmp.tau_x**2

@@ -134,3 +134,16 @@ def test_reused_rollouts_are_repriced_exactly_on_a_new_basis():
     fresh = alts.evaluate(dmp, new, problem, phi)
     np.testing.assert_allclose(moved.step, fresh.step, rtol=1e-12)
     np.testing.assert_allclose(moved.terms["basis"], fresh.terms["basis"], rtol=1e-12)
+
+
+def test_basis_learning_sees_at_most_the_documented_number_of_points(monkeypatch):
+    dmp, problem, basis, w = _setup()
+    seen = []
+    real = alts._project
+    monkeypatch.setattr(
+        alts, "_project", lambda pts, n_k, rng: seen.append(len(pts)) or real(pts, n_k, rng)
+    )
+    phi = alts.policy_phi(alts.Space.of(dmp, basis, True), w).repeat(6, axis=0)
+    fake = alts.Rollouts(phi, *(np.zeros_like(phi),) * 4, np.zeros((6, 500)), {})
+    alts.learn_basis(dmp, problem, basis, [fake], Config(), np.random.default_rng(0))
+    assert seen and all(alts._POINTS // 2 < n <= alts._POINTS for n in seen), seen
