@@ -11,7 +11,8 @@ import argparse
 import re
 import sys
 from collections.abc import Sequence
-from dataclasses import fields
+from dataclasses import MISSING, fields
+from pathlib import Path
 
 import numpy as np
 
@@ -120,7 +121,11 @@ def _build_parser() -> argparse.ArgumentParser:
     )
     g.add_argument("--demo", metavar="CSV", help="demonstration: columns t, q1..qD (header ok)")
     g.add_argument("--json", metavar="PATH", help="write the result as JSON")
+    g.add_argument("--plot", metavar="PATH.png", help="write a figure of the run (PNG)")
+    _add_view_options(pl)
     pl.set_defaults(func=_cmd_plan)
+    _add_show_parser(sub)
+    _add_reproduce_parser(sub)
     return p
 
 
@@ -150,7 +155,11 @@ def _cmd_plan(args: argparse.Namespace) -> int:
         print(f"{PROG}: warning: {text}", file=sys.stderr)
     if args.json:
         print(f"wrote {result.to_json(args.json)}")
-    return 0
+    if args.plot:
+        from . import plots  # matplotlib only when a figure is asked for
+
+        print(f"wrote {plots.run_figure(result, task, args.plot)}")
+    return _view(result, args, task.robot)
 
 
 def _planner_options(args: argparse.Namespace) -> dict:
@@ -298,6 +307,199 @@ def _print_task(task: Task) -> None:
             print(f"        (landmark {', '.join(f'{x * 1e3:.2f}' for x in landmark)} mm)")
 
 
+# ---- show, --html, --view ----------------------------------------------------------------
+def _add_view_options(parser: argparse.ArgumentParser) -> None:
+    g = parser.add_argument_group("viewing (docs/viewing.md)")
+    g.add_argument(
+        "--html", metavar="PATH", help="write a self-contained HTML animation (opens offline)"
+    )
+    g.add_argument(
+        "--view",
+        action="store_true",
+        help="start a live meshcat viewer, print its URL and keep it until Ctrl-C",
+    )
+
+
+def _add_show_parser(sub: argparse._SubParsersAction) -> None:
+    sh = sub.add_parser(
+        "show",
+        help="replay a saved result (from plan --json): summary, --html, --view",
+        description="Replay a result written by `alts-pin plan --json`.",
+    )
+    sh.add_argument("result", metavar="RESULT.json", help="a result written by plan --json")
+    sh.add_argument(
+        "--package-dir",
+        action="append",
+        metavar="DIR",
+        help="folder that package:// mesh URIs of a URDF resolve against (repeatable)",
+    )
+    _add_view_options(sh)
+    sh.set_defaults(func=_cmd_show)
+
+
+def _cmd_show(args: argparse.Namespace) -> int:
+    result = _read_result(args.result)
+    _print_result(result)
+    if not (args.html or args.view):
+        print("(add --html PATH to write an animation, or --view for a live viewer)")
+        return 0
+    from . import viz  # the viewer is an optional face: import it only when asked for
+
+    robot = viz.robot_of(result, package_dirs=args.package_dir)
+    return _view(result, args, robot)
+
+
+def _read_result(path: str) -> Result:
+    """A result file, or one-line errors for a missing, unreadable or garbled file."""
+    import json
+
+    try:
+        with open(path, encoding="utf-8") as fh:
+            data = json.load(fh)
+        if not isinstance(data, dict):
+            raise ValueError(f"expected a JSON object, got {type(data).__name__}")
+        needed = [f.name for f in fields(Result) if f.default is f.default_factory is MISSING]
+        missing = [k for k in needed if k not in data]
+        if missing:
+            more = f" and {len(missing) - 4} more" if len(missing) > 4 else ""
+            raise ValueError(f"no {', '.join(missing[:4])}{more}")
+        return Result.from_dict(data)
+    except FileNotFoundError:
+        raise AltsPinError(f"result file not found: {path}") from None
+    except IsADirectoryError:
+        raise AltsPinError(f"not a result file (a folder?): {path}") from None
+    except UnicodeDecodeError:
+        raise AltsPinError(f"{path} is not an alts-pin result (not JSON text)") from None
+    except json.JSONDecodeError as exc:
+        raise AltsPinError(f"{path} is not an alts-pin result (bad JSON: {exc})") from None
+    except (TypeError, ValueError, KeyError, AttributeError) as exc:
+        raise AltsPinError(f"{path} is not an alts-pin result ({exc})") from None
+
+
+def _view(result: Result, args: argparse.Namespace, robot: object) -> int:
+    """Write --html and/or serve --view for a result; 0 when done (Ctrl-C ends --view)."""
+    if not (args.html or args.view):
+        return 0
+    from . import viz
+
+    scene = viz.animate(result, robot)
+    if args.html:
+        print(f"wrote {scene.write_html(args.html)}")
+    if args.view:
+        _serve(result, robot)
+    return 0
+
+
+def _serve(result: Result, robot: object) -> None:
+    import signal
+    import time
+
+    from . import viz
+
+    def _terminate(signum: int, frame: object) -> None:
+        raise KeyboardInterrupt  # run the finally blocks: the server is stopped
+
+    previous = signal.signal(signal.SIGTERM, _terminate)
+    try:
+        with viz.live_viewer() as live:
+            viz.animate(result, robot, live.viewer)
+            try:  # from the first line on, Ctrl-C is the normal way out
+                print(f"meshcat viewer: {live.url} (server pid {live.pid}); press Ctrl-C to stop")
+                sys.stdout.flush()
+                while True:
+                    time.sleep(3600)
+            except KeyboardInterrupt:
+                print("stopped the meshcat viewer")
+    finally:
+        signal.signal(signal.SIGTERM, previous)
+
+
+# ---- reproduce ---------------------------------------------------------------------------
+def _add_reproduce_parser(sub: argparse._SubParsersAction) -> None:
+    rp = sub.add_parser(
+        "reproduce",
+        help="the paper's experiments: sweeps, tables and figures (parallel, resumable)",
+        description=(
+            "Run the paper's Sec. V sweeps for one robot: every via time × seed × method (× Γ), "
+            "in parallel, each finished run appended to DIR/runs.jsonl; after an interruption "
+            "the same command computes only the missing runs. Writes DIR/table.md, "
+            "DIR/table.csv and the figures (PNG). See docs/reproduction.md."
+        ),
+    )
+    rp.add_argument("--robot", required=True, choices=PAPER_ROBOTS)
+    rp.add_argument("--task", choices=("one-via", "two-via"), default="one-via")
+    rp.add_argument(
+        "--via-times",
+        metavar="START:STOP:STEP|LIST",
+        help="via times in s (default 1.25:1.95:0.05; two-via: 1.15,1.60)",
+    )
+    rp.add_argument("--seeds", type=int, metavar="N", help="seeds 0..N-1 per setting (default 30)")
+    rp.add_argument(
+        "--methods", metavar="LIST", help=f"comma-separated (default {','.join(METHODS)})"
+    )
+    rp.add_argument(
+        "--basis-counts", metavar="LIST", help="sweep Γ, the kernels per joint, e.g. 4,6,10,15"
+    )
+    rp.add_argument("--jobs", type=int, default=-1, help="parallel jobs (default -1: all cores)")
+    rp.add_argument("--out", metavar="DIR", help="output folder (default out/reproduce/ROBOT-TASK)")
+    rp.add_argument(
+        "--quick",
+        action="store_true",
+        help="reduced grid: 3 via times, 3 seeds (two-via: 5), 400 updates (explicit flags win)",
+    )
+    rp.add_argument("--quiet", action="store_true", help="no progress bar")
+    rp.add_argument(
+        "--scheduler",
+        metavar="ADDRESS",
+        help="run on a Dask cluster through joblib's dask backend, e.g. tcp://host:8786",
+    )
+    rp.add_argument("--no-figures", action="store_true", help="tables only")
+    rp.add_argument("--updates", type=int, help=f"PI² updates (default {Config.updates})")
+    rp.add_argument(
+        "--set",
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        help="any other planner option for every run, e.g. --set noise=5",
+    )
+    rp.set_defaults(func=_cmd_reproduce, rollouts=None, basis=None, noise=None)
+
+
+def _cmd_reproduce(args: argparse.Namespace) -> int:
+    from . import experiments as ex  # joblib, tqdm and matplotlib only for this command
+
+    options = _planner_options(args)
+    if "basis" in options:
+        raise _UsageError("give the number of kernels with --basis-counts, not --set basis=")
+    times = ex.parse_times(args.via_times) if args.via_times else None
+    methods = [m.strip() for m in args.methods.split(",") if m.strip()] if args.methods else None
+    counts = None
+    if args.basis_counts:
+        try:
+            counts = [int(x) for x in args.basis_counts.split(",") if x.strip()]
+        except ValueError:
+            raise _UsageError(
+                f"--basis-counts: expected whole numbers like 4,6,10, got {args.basis_counts!r}"
+            ) from None
+    grid = ex.make_grid(
+        args.robot, args.task, times, args.seeds, methods, counts, options, quick=args.quick
+    )
+    out = Path(args.out or f"out/reproduce/{args.robot}-{args.task}")
+    try:
+        _, summary, figs = ex.reproduce(
+            grid, out, args.jobs, args.quiet, args.scheduler, figures=not args.no_figures
+        )
+    except KeyboardInterrupt:
+        raise ex.SweepError(
+            f"interrupted; the finished runs are in {out / ex.RUNS_FILE}: run the same command "
+            "again to resume"
+        ) from None
+    print("\n".join(ex.headline(summary)))
+    for path in (out / "table.md", out / "table.csv", *figs):
+        print(f"wrote {path}")
+    return 0
+
+
 # ---- entry point -------------------------------------------------------------------------
 _VALUE_OPTIONS = ("--start", "--goal", "--via-point")
 _NEGATIVE = re.compile(r"^-\d|^-\.\d")
@@ -332,7 +534,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     try:
         args = parser.parse_args(_join_negative_values(args_list))
         if args.command is None:
-            raise _UsageError("choose a command: robots or plan (see alts-pin --help)")
+            raise _UsageError(
+                "choose a command: robots, plan, show or reproduce (see alts-pin --help)"
+            )
         return args.func(args)
     except _UsageError as exc:
         return _error(str(exc), 2)
