@@ -88,18 +88,23 @@ class Rollouts:
 
 @dataclass
 class Space:
-    """The current basis with everything derived from it on the grid."""
+    """The current basis with everything derived from it on the grid (computed once per basis,
+    not per update)."""
 
     basis: Basis
     rows: np.ndarray  # G = h B̄, (D, N+1, P)
     rows_sq: np.ndarray  # |G_t|², (D, N+1)
     dominant: np.ndarray | None  # PI²-DP: most active kernel per joint and step
+    coef: np.ndarray | None  # PI²-DP: G_t,i* + G_t,i*+Γ, (D, N+1)
+    gain2: np.ndarray  # E[δφ²] per unit variance of ε, (D, N+1)
 
     @classmethod
     def of(cls, dmp: DMP, basis: Basis, dual: bool) -> "Space":
         rows = dmp.rows(basis)
         dom = dominant_kernel(dmp.s, basis) if dual else None
-        return cls(basis, rows, np.einsum("dtp,dtp->dt", rows, rows), dom)
+        coef = pi2.dual_coefficients(rows, dom) if dual else None
+        rows_sq = np.einsum("dtp,dtp->dt", rows, rows)
+        return cls(basis, rows, rows_sq, dom, coef, pi2.exploration_gain(rows, dom))
 
 
 @dataclass
@@ -150,10 +155,10 @@ def learn(
     for u in range(config.updates):
         frac = u / max(config.updates - 1, 1)
         level = config.noise * config.anneal**frac  # geometric annealing
-        sigma = pi2.noise_sigma(space.rows, problem.scale, window, level, space.dominant)
+        sigma = pi2.noise_sigma(space.gain2, problem.scale, window, level)
         n_new = config.rollouts if pool is None else config.rollouts - config.reuse
         eps = pi2.sample(rng, n_new, sigma, n_par)
-        phi = policy_phi(space, w) + pi2.perturbation(space.rows, eps, space.dominant)
+        phi = policy_phi(space, w) + pi2.perturbation(space.rows, eps, space.dominant, space.coef)
         new = evaluate(dmp, space, problem, phi)
         n_rollouts += n_new
         pool = new if pool is None else Rollouts.concat(new, pool)

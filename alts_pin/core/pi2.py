@@ -23,36 +23,41 @@ def dual_coefficients(rows: np.ndarray, dominant: np.ndarray) -> np.ndarray:
 
 
 def perturbation(
-    rows: np.ndarray, eps: np.ndarray, dominant: np.ndarray | None = None
+    rows: np.ndarray,
+    eps: np.ndarray,
+    dominant: np.ndarray | None = None,
+    coef: np.ndarray | None = None,
 ) -> np.ndarray:
     """Change of φ by the noise, (K, D, N+1).
 
     PI²-DP (dominant given, eps (K, D, Γ)): at step t only the most active kernel i* is
     perturbed, A_i* and B_i* by the same ε_i*. Plain PI² (eps (K, D, P)): ε on every weight,
-    constant over the rollout.
+    constant over the rollout. `coef` is `dual_coefficients(rows, dominant)` if already known.
     """
     if dominant is None:
         return np.einsum("dtp,kdp->kdt", rows, eps)
+    if coef is None:
+        coef = dual_coefficients(rows, dominant)
     idx = np.broadcast_to(dominant[None], (eps.shape[0], *dominant.shape))
-    return np.take_along_axis(eps, idx, axis=-1) * dual_coefficients(rows, dominant)[None]
+    return np.take_along_axis(eps, idx, axis=-1) * coef[None]
+
+
+def exploration_gain(rows: np.ndarray, dominant: np.ndarray | None = None) -> np.ndarray:
+    """E[δφ²] per unit variance of ε, per joint and step, (D, N+1): fixed for one basis."""
+    if dominant is None:
+        return np.einsum("dtp,dtp->dt", rows, rows)  # E[(G ε)²] = σ² |G|²
+    return dual_coefficients(rows, dominant) ** 2
 
 
 def noise_sigma(
-    rows: np.ndarray,
-    scale: np.ndarray,
-    window: np.ndarray,
-    rms_forcing: float,
-    dominant: np.ndarray | None = None,
+    gain2: np.ndarray, scale: np.ndarray, window: np.ndarray, rms_forcing: float
 ) -> np.ndarray:
     """Per-joint σ of ε that gives the forcing an RMS perturbation `rms_forcing` over `window`.
 
-    This is the fair protocol: the same forcing-space exploration for every method and basis,
-    whatever a weight means there. Joints with scale 0 cannot be moved and get σ = 0.
+    `gain2` is `exploration_gain` of the basis. This is the fair protocol: the same
+    forcing-space exploration for every method and basis, whatever a weight means there.
+    Joints with scale 0 cannot be moved and get σ = 0.
     """
-    if dominant is None:
-        gain2 = np.einsum("dtp,dtp->dt", rows, rows)  # E[(G ε)²] = σ² |G|²
-    else:
-        gain2 = dual_coefficients(rows, dominant) ** 2
     rms = np.sqrt(gain2[:, window].mean(axis=-1)) * np.abs(scale)
     return np.divide(rms_forcing, rms, out=np.zeros_like(rms), where=rms > 0)
 

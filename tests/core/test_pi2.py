@@ -35,12 +35,13 @@ def test_noise_sigma_gives_the_requested_rms_forcing_for_both_explorations():
     scale = np.array([0.7, -1.2])
     rng = np.random.default_rng(2)
     for dom, n in ((DOM, 6), (None, 12)):
-        sigma = pi2.noise_sigma(ROWS, scale, window, 10.0, dom)
+        sigma = pi2.noise_sigma(pi2.exploration_gain(ROWS, dom), scale, window, 10.0)
         eps = pi2.sample(rng, 4000, sigma, n)
         df = pi2.perturbation(ROWS, eps, dom) * scale[None, :, None]
         rms = np.sqrt((df[:, :, window] ** 2).mean(axis=(0, 2)))
         np.testing.assert_allclose(rms, 10.0, rtol=0.05)
-    assert pi2.noise_sigma(ROWS, np.array([0.0, 1.0]), window, 10.0, DOM)[0] == 0.0
+    gain2 = pi2.exploration_gain(ROWS, DOM)
+    assert pi2.noise_sigma(gain2, np.array([0.0, 1.0]), window, 10.0)[0] == 0.0
 
 
 def test_probabilities_are_a_softmax_that_favours_low_cost():
