@@ -60,13 +60,7 @@ def _build_parser() -> argparse.ArgumentParser:
     )
     pl.add_argument("--urdf", required=True, metavar="NAME|PATH", help="robot name or URDF file")
     pl.add_argument("--frame", help="end-effector frame (default: the robot's)")
-    pl.add_argument(
-        "--package-dir",
-        action="append",
-        default=[],
-        metavar="DIR",
-        help="folder to resolve package:// URIs (repeatable)",
-    )
+    _add_package_dir(pl)
     pl.add_argument(
         "--task",
         choices=("one-via", "two-via"),
@@ -320,6 +314,16 @@ def _add_view_options(parser: argparse.ArgumentParser) -> None:
     )
 
 
+def _add_package_dir(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument(
+        "--package-dir",
+        action="append",
+        default=[],
+        metavar="DIR",
+        help="folder that package:// mesh URIs of a URDF resolve against (repeatable)",
+    )
+
+
 def _add_show_parser(sub: argparse._SubParsersAction) -> None:
     sh = sub.add_parser(
         "show",
@@ -327,12 +331,7 @@ def _add_show_parser(sub: argparse._SubParsersAction) -> None:
         description="Replay a result written by `alts-pin plan --json`.",
     )
     sh.add_argument("result", metavar="RESULT.json", help="a result written by plan --json")
-    sh.add_argument(
-        "--package-dir",
-        action="append",
-        metavar="DIR",
-        help="folder that package:// mesh URIs of a URDF resolve against (repeatable)",
-    )
+    _add_package_dir(sh)
     _add_view_options(sh)
     sh.set_defaults(func=_cmd_show)
 
