@@ -17,13 +17,6 @@ class Basis:
     def n_kernels(self) -> int:
         return self.centers.shape[1]
 
-    def replace_joints(self, other: "Basis", joints: np.ndarray) -> "Basis":
-        """This basis with the kernels of `joints` (a boolean mask over D) taken from `other`."""
-        m = joints[:, None]
-        return Basis(
-            np.where(m, other.centers, self.centers), np.where(m, other.widths, self.widths)
-        )
-
 
 def uniform_width(n_kernels: int) -> float:
     """Width of the maximum-entropy kernels on [0, 1]: half their spacing."""
