@@ -62,7 +62,7 @@ reproduce-quick: $(STAMP)
 	$(REPRODUCE) --quick --robot planar10 --task two-via --basis-counts $(GAMMAS) --out $(RESULTS)/quick/planar10-gamma
 
 bench: $(STAMP)
-	$(BIN)/python benchmarks/bench_core.py
+	$(BIN)/python benchmarks/run.py $(BENCH_ARGS)
 
 clean:
 	rm -rf $(VENV) build *.egg-info

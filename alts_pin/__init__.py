@@ -1,26 +1,48 @@
 """alts_pin: via-point trajectory learning (DMP-iLWR, PI²-DP, ALTS) on Pinocchio robot models."""
 
-from .core.config import Config
-from .errors import AltsPinError, ConfigError, IKError, RobotError, TaskError
-from .planner import METHODS, plan
-from .result import Result
-from .robot import Robot, load_robot
-from .tasks import Task, Via, make_task, paper_task
+from importlib import metadata
 
-__version__ = "0.1.0"
+from .core.config import Config
+from .errors import AltsPinError, ConfigError, IKError, ResultError, RobotError, TaskError
+from .paper.presets import paper_task
+from .planner import METHODS, Method, plan
+from .result import (
+    BasisTrial,
+    Cost,
+    Errors,
+    HistoryEntry,
+    LearnedBasis,
+    Result,
+    ViaError,
+    ViaPoint,
+)
+from .robot import Robot
+from .tasks import Task, Via, make_task
+from .urdf import load_robot
+
+__version__ = metadata.version("alts-pin")  # one version source: pyproject.toml
 
 __all__ = [
     "METHODS",
     "AltsPinError",
+    "BasisTrial",
     "Config",
     "ConfigError",
+    "Cost",
+    "Errors",
+    "HistoryEntry",
     "IKError",
+    "LearnedBasis",
+    "Method",
     "Result",
+    "ResultError",
     "Robot",
     "RobotError",
     "Task",
     "TaskError",
     "Via",
+    "ViaError",
+    "ViaPoint",
     "__version__",
     "load_robot",
     "make_task",

@@ -19,3 +19,7 @@ class TaskError(AltsPinError):
 
 class ConfigError(AltsPinError):
     """An unknown, misspelled or out-of-range planner option."""
+
+
+class ResultError(AltsPinError):
+    """A result file that is not one, or is damaged: names the file and the field."""

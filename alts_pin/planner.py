@@ -13,24 +13,49 @@ from .core.alts import BasisLearning, Problem, learn
 from .core.config import Config
 from .core.dmp import DMP, demo_derivatives, fit_weights, minimum_jerk, target_forcing
 from .errors import ConfigError
-from .result import Result
+from .result import (
+    BasisTrial,
+    Cost,
+    Errors,
+    HistoryEntry,
+    LearnedBasis,
+    Result,
+    ViaError,
+    ViaPoint,
+)
 from .tasks import Task
 
 
 @dataclass(frozen=True)
 class Method:
-    """A planning method: the policy, the exploration and what happens when the cost stalls."""
+    """A planning method as data: its label, the policy, the exploration and what happens when
+    the cost stalls. Consumers ask it (`learns_basis`, `restarts`), never compare method names."""
 
+    name: str  # the key of METHODS, as in `plan --method`
+    label: str  # as tables and figures print it (the paper's names)
     kind: str  # "ilwr" or "lwr"
     dual: bool  # PI²-DP per-basis exploration, else PI²
     basis_learning: BasisLearning
 
+    @property
+    def learns_basis(self) -> bool:
+        """ALTS: the basis itself is re-estimated when the cost stalls (Algorithm 2)."""
+        return self.basis_learning == "gmm"
+
+    @property
+    def restarts(self) -> bool:
+        """The stall trigger fires at all (a basis change, or the restart control's refit)."""
+        return self.basis_learning != "none"
+
 
 METHODS = {
-    "lwr-pi2": Method("lwr", False, "none"),
-    "ilwr-pi2": Method("ilwr", True, "none"),
-    "ilwr-pi2-restart": Method("ilwr", True, "restart"),
-    "alts": Method("ilwr", True, "gmm"),
+    m.name: m
+    for m in (
+        Method("lwr-pi2", "LWR-PI²", "lwr", False, "none"),
+        Method("ilwr-pi2", "iLWR-PI²", "ilwr", True, "none"),
+        Method("ilwr-pi2-restart", "iLWR-PI² restart", "ilwr", True, "restart"),
+        Method("alts", "iLWR-PI²-AL (ALTS)", "ilwr", True, "gmm"),
+    )
 }
 
 
@@ -67,20 +92,30 @@ def plan(
     t0 = time.perf_counter()
     with threadpool_limits(1):  # one thread: BLAS/OpenMP oversubscribed the 2 cores here
         dmp = make_dmp(m.kind, task, config)
-        x0, g = np.asarray(task.start, float), np.asarray(task.goal, float)
-        targets = cost_mod.Targets(
-            g,
-            np.array(task.via_steps, dtype=int),
-            np.array([v.q for v in task.vias]).reshape(-1, len(g)),
-        )
-        problem = Problem(x0, targets, _scale(x0, g, config))
+        problem = _problem(task, config)
         warnings = _unreachable_vias(task, problem.scale)
-        basis = dmp.initial_basis(len(g), config.basis)
+        basis = dmp.initial_basis(task.n_joints, config.basis)
         demo_q, w = _imitate(dmp, task, basis, demo, config)
         out = learn(
             dmp, problem, basis, w, config, np.random.default_rng(seed), m.dual, m.basis_learning
         )
     plan_s = time.perf_counter() - t0
+    return _result(task, method, seed, config, dmp, out, demo_q, plan_s, warnings)
+
+
+def _problem(task: Task, config: Config) -> Problem:
+    """The task as the core sees it: start, goal, via targets on the grid, forcing scale."""
+    x0, g = np.asarray(task.start, float), np.asarray(task.goal, float)
+    targets = cost_mod.Targets(
+        g,
+        np.array(task.via_steps, dtype=int),
+        np.array([v.q for v in task.vias]).reshape(-1, len(g)),
+    )
+    return Problem(x0, targets, _scale(x0, g, config))
+
+
+def _result(task, method, seed, config, dmp, out, demo_q, plan_s, warnings) -> Result:
+    """The typed result of a learning run: trajectories (N+1, D), cost, errors, history."""
     fin = out.final
     q = fin.q[0].T
     ee = task.robot.positions(task.full_q(q))
@@ -97,26 +132,24 @@ def plan(
         q=q,
         qd=fin.qd[0].T,
         qdd=fin.qdd[0].T,
-        start=x0,
-        goal=g,
-        vias=[
-            {
-                "t": v.t,
-                "q": np.asarray(v.q).tolist(),
-                "position": None if v.position is None else np.asarray(v.position).tolist(),
-            }
-            for v in task.vias
-        ],
+        start=np.asarray(task.start, float),
+        goal=np.asarray(task.goal, float),
+        vias=[ViaPoint(v.t, np.asarray(v.q), v.position) for v in task.vias],
         ee_path=ee,
-        cost={
-            "total": float(fin.total[0]),
-            "terms": {k: float(v[0]) for k, v in fin.terms.items()},
-            "initial": float(out.initial.total[0]),
-        },
+        cost=Cost(
+            float(fin.total[0]),
+            {k: float(v[0]) for k, v in fin.terms.items()},
+            float(out.initial.total[0]),
+        ),
         errors=_errors(task, q, fin.qd[0].T, ee),
-        history=out.history,
-        basis={"centers": out.basis.centers.tolist(), "widths": out.basis.widths.tolist()},
-        bases=out.bases,
+        history=[HistoryEntry(**vars(u)) for u in out.history],
+        basis=LearnedBasis(out.basis.centers, out.basis.widths),
+        bases=[
+            BasisTrial(
+                b.update, b.basis.centers, b.basis.widths, b.cost_before, b.cost_after, b.kept
+            )
+            for b in out.bases
+        ],
         demo=demo_q.T,
         q_initial=out.initial.q[0].T,
         rollouts=out.rollouts,
@@ -163,21 +196,20 @@ def _imitate(dmp: DMP, task: Task, basis, demo, config: Config):
     return q, w
 
 
-def _errors(task: Task, q: np.ndarray, qd: np.ndarray, ee: np.ndarray) -> dict:
+def _errors(task: Task, q: np.ndarray, qd: np.ndarray, ee: np.ndarray) -> Errors:
     """Via and goal errors in joint space (rad, max over joints) and Cartesian space (mm)."""
     vias = []
     for v, m in zip(task.vias, task.via_steps, strict=True):
-        e = {"t": v.t, "joint_rad": float(np.abs(q[m] - v.q).max())}
         target = v.position if v.position is not None else task.robot.position(task.full_q(v.q))
-        e["cartesian_mm"] = float(1e3 * np.linalg.norm(ee[m] - np.asarray(target)))
-        vias.append(e)
+        mm = float(1e3 * np.linalg.norm(ee[m] - np.asarray(target)))
+        vias.append(ViaError(v.t, float(np.abs(q[m] - v.q).max()), mm))
     goal_xyz = task.robot.position(task.full_q(task.goal))
-    return {
-        "vias": vias,
-        "goal_rad": float(np.abs(q[-1] - task.goal).max()),
-        "goal_velocity": float(np.abs(qd[-1]).max()),
-        "goal_mm": float(1e3 * np.linalg.norm(ee[-1] - goal_xyz)),
-    }
+    return Errors(
+        tuple(vias),
+        goal_rad=float(np.abs(q[-1] - task.goal).max()),
+        goal_velocity=float(np.abs(qd[-1]).max()),
+        goal_mm=float(1e3 * np.linalg.norm(ee[-1] - goal_xyz)),
+    )
 
 
 def _versions() -> dict:

@@ -1,8 +1,9 @@
-"""Robots on Pinocchio: loading (`load_robot`), forward kinematics, Jacobians and IK.
+"""Robots on Pinocchio: forward kinematics, Jacobians, IK, limits and lazy geometry models.
 
-The only module (with the viewer) that imports Pinocchio. Models are built kinematics-only
-(~1 ms); meshes are read lazily, on first access of `Robot.visual_model` / `collision_model`.
-Every configuration is a plain (nq,) array: all supported robots have nq == nv (1-DOF joints).
+Build one with `alts_pin.urdf.load_robot`. Models are kinematics-only (~1 ms); meshes are read
+lazily, on first access of `Robot.visual_model` / `collision_model`. Every configuration is a
+plain (nq,) array: all supported robots have nq == nv (1-DOF joints). With urdf.py (and the
+viewer), the only module that imports Pinocchio.
 """
 
 from __future__ import annotations
@@ -12,7 +13,6 @@ import math
 import os
 import sys
 import tempfile
-import xml.etree.ElementTree as ET
 from collections.abc import Iterator, Sequence
 from dataclasses import dataclass, field
 from functools import cached_property
@@ -22,15 +22,8 @@ import numpy as np
 import pinocchio as pin
 
 from .errors import IKError, RobotError, TaskError
-from .urdfgen import GENERATORS
 
-__all__ = ["KNOWN_ROBOTS", "ROBOTS_DIR", "Robot", "load_robot"]
-
-#: Known robot names and their default end-effector frames.
-KNOWN_ROBOTS: dict[str, str] = {"ur5": "tool0", "scara": "ee", "planar10": "ee"}
-
-#: Committed URDFs of the generated robots (present in a source checkout / editable install).
-ROBOTS_DIR = Path(__file__).resolve().parents[1] / "robots"
+__all__ = ["Robot", "c_stderr_captured", "frame_id_of", "urdfdom_reason"]
 
 _REVOLUTE = {"JointModelRX", "JointModelRY", "JointModelRZ", "JointModelRevoluteUnaligned"}
 _TWO_PI = 2.0 * math.pi
@@ -38,7 +31,7 @@ _TWO_PI = 2.0 * math.pi
 
 @dataclass(eq=False)
 class Robot:
-    """A kinematic model with one end-effector frame; build it with `load_robot`."""
+    """A kinematic model with one end-effector frame; build it with `urdf.load_robot`."""
 
     name: str
     model: pin.Model = field(repr=False)
@@ -75,6 +68,30 @@ class Robot:
     def neutral(self) -> np.ndarray:
         """Pinocchio's neutral configuration (zeros for our robots), clipped into the limits."""
         return np.clip(pin.neutral(self.model), self.lower, self.upper)
+
+    def default_q_fixed(self) -> np.ndarray:
+        """The configuration holding the joints a task does not plan: 0 clipped into the limits."""
+        return np.clip(np.zeros(self.nq), self.lower, self.upper)
+
+    def full_configurations(
+        self, joints: Sequence[str], values: object, q_fixed: object = None
+    ) -> np.ndarray:
+        """Full configurations (..., nq) from values (..., D) of the named `joints`.
+
+        The other joints stay at `q_fixed` (nq,), by default at `default_q_fixed()`.
+        """
+        arr = np.asarray(values, dtype=float)
+        names = list(joints)
+        if arr.ndim == 0 or arr.shape[-1] != len(names):
+            raise TaskError(
+                f"expected {len(names)} planned joint values ({', '.join(names)}), "
+                f"got shape {arr.shape}"
+            )
+        idx = self.joint_indices(names)
+        base = self.default_q_fixed() if q_fixed is None else self.check_q(q_fixed)
+        out = np.broadcast_to(base, (*arr.shape[:-1], self.nq)).copy()
+        out[..., idx] = arr
+        return out
 
     def joint_indices(self, names: Sequence[str]) -> np.ndarray:
         """Configuration indices of the named joints, in the given order (TaskError if unknown)."""
@@ -119,7 +136,7 @@ class Robot:
     # ---- kinematics ----------------------------------------------------------------------
     def frame_placement(self, frame: str, q: object = None) -> pin.SE3:
         """Placement in the world of any frame of the model at `q` (default: neutral)."""
-        fid = _frame_id(self.model, frame, self.name)
+        fid = frame_id_of(self.model, frame, self.name)
         qq = pin.neutral(self.model) if q is None else self.check_q(q)
         pin.framesForwardKinematics(self.model, self.data, qq)
         return self.data.oMf[fid].copy()
@@ -290,7 +307,7 @@ class Robot:
     def _geometry(self, kind: pin.GeometryType) -> pin.GeometryModel:
         dirs = list(self.package_dirs)
         try:
-            with _c_stderr_captured() as log:
+            with c_stderr_captured() as log:
                 if self.urdf_path is not None:
                     return pin.buildGeomFromUrdf(
                         self.model, str(self.urdf_path), kind, package_dirs=dirs
@@ -299,154 +316,13 @@ class Robot:
                     self.model, self.urdf_xml, kind, package_dirs=dirs
                 )
         except (ValueError, RuntimeError, OSError) as exc:
-            why = _first_line(str(exc)) or _urdfdom_reason(log)
+            why = _first_line(str(exc)) or urdfdom_reason(log)
             raise RobotError(f"cannot load the geometry of {self.name}: {why}") from None
 
 
-# ---- loading -----------------------------------------------------------------------------
-def load_robot(
-    name_or_path: str | os.PathLike[str],
-    frame: str | None = None,
-    package_dirs: Sequence[str | os.PathLike[str]] | None = None,
-) -> Robot:
-    """Load a known robot (`ur5`, `scara`, `planar10`) or any URDF file, kinematics only.
-
-    Default frame: `tool0` for ur5, `ee` for scara/planar10, and for another URDF the last link
-    (BODY frame) attached to the last joint of the kinematic chain. `package://` URIs resolve
-    against `package_dirs`, then the file's folder and its parents.
-    """
-    extra = tuple(str(Path(d)) for d in (package_dirs or ()))
-    key = str(name_or_path).lower() if isinstance(name_or_path, str) else None
-    if key in KNOWN_ROBOTS:
-        if key == "ur5":
-            path, dirs = _ur5_urdf()
-            model = _build_from_file(path)
-            return _make_robot("ur5", model, frame or "tool0", path, (*extra, *dirs))
-        path = ROBOTS_DIR / f"{key}.urdf"
-        if path.is_file():
-            model = _build_from_file(path)
-            return _make_robot(key, model, frame or "ee", path, (*extra, str(ROBOTS_DIR)))
-        # Non-editable install: robots/ is not shipped, the generator text is the same model.
-        xml = GENERATORS[key]()
-        model = _build_from_xml(xml, key)
-        return _make_robot(key, model, frame or "ee", None, extra, xml)
-
-    path = Path(name_or_path)
-    text = str(name_or_path)
-    looks_like_path = (
-        not isinstance(name_or_path, str)
-        or os.sep in text
-        or "/" in text
-        or path.suffix.lower() in (".urdf", ".xml")
-        or path.exists()
-    )
-    if not looks_like_path:
-        raise RobotError(
-            f"unknown robot {text!r}: known robots are {', '.join(KNOWN_ROBOTS)} "
-            "(or give the path of a URDF file)"
-        )
-    if not path.exists():
-        raise RobotError(f"URDF file not found: {text}")
-    if not path.is_file():
-        raise RobotError(f"not a URDF file (a folder?): {text}")
-    path = path.resolve()
-    model = _build_from_file(path)
-    parents = [str(p) for p in (path.parent, *list(path.parents)[1:3])]
-    name = model.name or path.stem
-    return _make_robot(name, model, frame or _last_frame(model), path, (*extra, *parents))
-
-
-def _ur5_urdf() -> tuple[Path, tuple[str, ...]]:
-    """Path of example-robot-data's UR5 URDF and its package folder, without loading meshes."""
-    try:
-        from example_robot_data.robots_loader import ROBOTS
-        from example_robot_data.utils import getModelPath
-    except ImportError as exc:
-        raise RobotError(
-            f"ur5 needs the package example-robot-data-loaders (pip install it): {exc}"
-        ) from None
-    loader = ROBOTS["ur5"]
-    sub = os.path.join(loader.path, loader.urdf_subpath, loader.urdf_filename)
-    try:
-        model_path = getModelPath(sub)
-    except OSError as exc:
-        raise RobotError(f"example-robot-data's UR5 URDF not found: {exc}") from None
-    # URDF meshes are package://example-robot-data/robots/..., so the package folder is ../..
-    return Path(os.path.normpath(os.path.join(model_path, sub))), (
-        os.path.normpath(os.path.join(model_path, "../..")),
-    )
-
-
-def _build_from_file(path: Path) -> pin.Model:
-    try:
-        root = ET.parse(path).getroot()
-    except ET.ParseError as exc:
-        raise RobotError(f"malformed URDF {path}: not well-formed XML ({exc})") from None
-    except OSError as exc:
-        raise RobotError(f"cannot read URDF {path}: {exc.strerror or exc}") from None
-    _check_root(root, str(path))
-    with _c_stderr_captured() as log:
-        try:
-            return pin.buildModelFromUrdf(str(path))
-        except (ValueError, RuntimeError) as exc:
-            error = exc
-    raise RobotError(f"malformed URDF {path}: {_urdfdom_reason(log) or error}")
-
-
-def _build_from_xml(xml: str, name: str) -> pin.Model:
-    _check_root(ET.fromstring(xml), name)
-    with _c_stderr_captured() as log:
-        try:
-            return pin.buildModelFromXML(xml)
-        except (ValueError, RuntimeError) as exc:
-            error = exc
-    raise RobotError(f"malformed URDF for {name}: {_urdfdom_reason(log) or error}")
-
-
-def _check_root(root: ET.Element, where: str) -> None:
-    if root.tag != "robot":
-        raise RobotError(f"malformed URDF {where}: root element is <{root.tag}>, expected <robot>")
-
-
-def _make_robot(
-    name: str,
-    model: pin.Model,
-    frame: str,
-    path: Path | None,
-    package_dirs: tuple[str, ...],
-    xml: str | None = None,
-) -> Robot:
-    if model.nq != model.nv:
-        kinds = sorted({j.shortname() for j in model.joints if j.nq != j.nv})
-        raise RobotError(
-            f"{name}: nq = {model.nq} but nv = {model.nv} ({', '.join(kinds)}); continuous, "
-            "spherical, planar and floating joints are not supported: use bounded revolute or "
-            "prismatic joints"
-        )
-    if model.nq == 0:
-        raise RobotError(f"{name}: the URDF has no movable joint")
-    names: list[str] = []
-    for jid in range(1, model.njoints):
-        joint, jname = model.joints[jid], model.names[jid]
-        names += [jname] if joint.nq == 1 else [f"{jname}[{i}]" for i in range(joint.nq)]
-    fid = _frame_id(model, frame, name)
-    return Robot(
-        name=name,
-        model=model,
-        data=model.createData(),
-        frame=frame,
-        frame_id=fid,
-        urdf_path=path,
-        package_dirs=tuple(dict.fromkeys(package_dirs)),  # dedupe, keep order
-        joint_names=tuple(names),
-        lower=np.array(model.lowerPositionLimit, dtype=float),
-        upper=np.array(model.upperPositionLimit, dtype=float),
-        velocity_limit=np.array(model.velocityLimit, dtype=float),
-        urdf_xml=xml,
-    )
-
-
-def _frame_id(model: pin.Model, frame: str, robot: str) -> int:
+# ---- shared with urdf.py (which imports this module, never the reverse) ------------------
+def frame_id_of(model: pin.Model, frame: str, robot: str) -> int:
+    """Id of the named frame of `model`; RobotError listing the available frames if absent."""
     # getFrameId returns nframes for an unknown name instead of failing: check first.
     if not model.existFrame(frame):
         links = [f.name for f in model.frames if f.type == pin.FrameType.BODY]
@@ -456,15 +332,6 @@ def _frame_id(model: pin.Model, frame: str, robot: str) -> int:
             f"{robot} has no frame {frame!r}; available frames include {', '.join(shown)}{more}"
         )
     return model.getFrameId(frame)
-
-
-def _last_frame(model: pin.Model) -> str:
-    """Name of the last BODY frame attached to the last joint (the tip of the last chain)."""
-    last = model.njoints - 1
-    bodies = [
-        f.name for f in model.frames if f.type == pin.FrameType.BODY and f.parentJoint == last
-    ]
-    return bodies[-1] if bodies else model.frames[len(model.frames) - 1].name
 
 
 def _check_point(p: object, what: str) -> np.ndarray:
@@ -479,8 +346,9 @@ def _check_point(p: object, what: str) -> np.ndarray:
 
 
 # ---- urdfdom writes its parse errors to the C-level stderr: capture them -----------------
+# Here, not in urdf.py: the lazy geometry models parse the URDF again (urdf.py and viz use it).
 @contextlib.contextmanager
-def _c_stderr_captured() -> Iterator[list[str]]:
+def c_stderr_captured() -> Iterator[list[str]]:
     """Redirect file descriptor 2 while Pinocchio parses; yields a list filled with the text."""
     log: list[str] = []
     try:
@@ -500,7 +368,7 @@ def _c_stderr_captured() -> Iterator[list[str]]:
             log.append(tmp.read().decode("utf-8", errors="replace"))
 
 
-def _urdfdom_reason(log: list[str]) -> str:
+def urdfdom_reason(log: list[str]) -> str:
     """The `Error: ...` lines urdfdom printed, joined on one line."""
     text = "".join(log)
     reasons = [

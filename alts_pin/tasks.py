@@ -1,6 +1,6 @@
 """Tasks as data: start, goal and via points in the joint space of the planned joints.
 
-`paper_task` gives the paper's presets (SCARA, planar10, UR5), `make_task` any task on any robot.
+`make_task` builds a task on any robot (the paper's presets are in alts_pin/paper/presets.py).
 Cartesian points are turned into joint values in one place, `_resolve_points`, by IK seeded from
 the previous point's solution, so a task stays on one IK branch and is reproducible for a seed.
 Conventions: times in s, joint values in rad (or m for prismatic joints), positions in m in
@@ -10,41 +10,16 @@ Pinocchio's world frame; all of the robot's joints not in `joints` stay at `q_fi
 from __future__ import annotations
 
 import math
-import numbers
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
 
-from .errors import AltsPinError, IKError, TaskError
-from .robot import Robot, load_robot
+from .errors import IKError, TaskError
+from .robot import Robot
+from .urdf import load_robot
 
-__all__ = ["PAPER_ROBOTS", "UR5_SEED", "Task", "Via", "make_task", "paper_task"]
-
-#: Robots with a preset task in the paper.
-PAPER_ROBOTS = ("scara", "planar10", "ur5")
-
-#: Fixed IK seed of the UR5 task: the UR "ready" pose (upper arm up, elbow bent, tool down)
-#: turned π/2 towards the task's side (+y in the world). All three points then lie on this
-#: elbow-up branch and the largest joint move between consecutive points stays below 1.2 rad.
-UR5_SEED = (math.pi / 2, -math.pi / 2, math.pi / 2, -math.pi / 2, -math.pi / 2, 0.0)
-
-# The paper's UR5 points (mm) of tool0 in the URDF's `base` frame (the UR controller's base).
-_UR5_START_MM = (83.88, -175.09, 601.31)
-_UR5_GOAL_MM = (91.23, -630.98, -296.22)
-_UR5_LANDMARK_MM = (-325.92, -552.71, 231.54)
-
-_SCARA = {
-    "joints": ("q1", "q2", "q3"),
-    "start": (0.0, 0.0, 0.0),
-    "goal": (0.7068, 1.17964, 0.0),
-    "via": (0.0, 0.6435, 0.0),
-    "two_via": (((1.15, (0.5, 0.2, 0.0)), (1.60, (0.2, 0.8, 0.0)))),
-}
-_PLANAR10_VIA = (0.3, 0.2, 0.4, 0.2, 0.1, 0.2, 0.2, 0.2, 0.2, 0.2)
-# The paper's planar-10 Cartesian points (2.541, 8.224) and (-0.5281, 6.654) do not fit 10 cm
-# links in cm; read in units of link length (dm) they lie next to the one-via point. In metres:
-_PLANAR10_TWO_VIA = ((1.15, (0.2541, 0.8224, 0.0)), (1.60, (-0.05281, 0.6654, 0.0)))
+__all__ = ["Task", "Via", "make_task", "via_pairs"]
 
 _GRID_TOL = 1e-6  # how far (in steps) a time may be off the dt grid from rounding
 
@@ -142,27 +117,14 @@ class Task:
         object.__setattr__(self, "goal", planned(self.goal, "goal"))
 
         if self.q_fixed is None:
-            qf = np.clip(np.zeros(r.nq), r.lower, r.upper)
+            qf = r.default_q_fixed()
         else:
             qf = r.check_q(self.q_fixed)
             _check_limits(qf, r.lower, r.upper, r.joint_names, "q_fixed")
         qf.setflags(write=False)
         object.__setattr__(self, "q_fixed", qf)
 
-        for name in ("duration", "dt"):
-            value = getattr(self, name)
-            try:
-                value = float(value)
-            except (TypeError, ValueError):
-                raise TaskError(f"{name} must be a number of seconds, got {value!r}") from None
-            if not (math.isfinite(value) and value > 0):
-                raise TaskError(f"{name} must be a positive number of seconds, got {value}")
-            object.__setattr__(self, name, value)
-        steps = self.duration / self.dt
-        if abs(steps - round(steps)) > _GRID_TOL or round(steps) < 2:
-            raise TaskError(
-                f"duration {self.duration:g} s must be a whole number (>= 2) of dt = {self.dt:g} s"
-            )
+        self._check_grid()
 
         vias = (self.vias,) if isinstance(self.vias, Via) else tuple(self.vias)
         last = 0
@@ -182,6 +144,23 @@ class Task:
         object.__setattr__(self, "vias", vias)
 
     # ---- helpers -------------------------------------------------------------------------
+    def _check_grid(self) -> None:
+        """duration and dt as positive floats, duration a whole number (>= 2) of steps."""
+        for name in ("duration", "dt"):
+            value = getattr(self, name)
+            try:
+                value = float(value)
+            except (TypeError, ValueError):
+                raise TaskError(f"{name} must be a number of seconds, got {value!r}") from None
+            if not (math.isfinite(value) and value > 0):
+                raise TaskError(f"{name} must be a positive number of seconds, got {value}")
+            object.__setattr__(self, name, value)
+        steps = self.duration / self.dt
+        if abs(steps - round(steps)) > _GRID_TOL or round(steps) < 2:
+            raise TaskError(
+                f"duration {self.duration:g} s must be a whole number (>= 2) of dt = {self.dt:g} s"
+            )
+
     @property
     def n_joints(self) -> int:
         """D, the number of planned joints."""
@@ -204,14 +183,7 @@ class Task:
 
     def full_q(self, qp: object) -> np.ndarray:
         """Map planned-joint values (..., D) to full configurations (..., nq) using `q_fixed`."""
-        arr = np.asarray(qp, dtype=float)
-        if arr.ndim == 0 or arr.shape[-1] != self.n_joints:
-            raise TaskError(
-                f"expected arrays of {self.n_joints} planned joint values, got shape {arr.shape}"
-            )
-        out = np.broadcast_to(self.q_fixed, (*arr.shape[:-1], self.robot.nq)).copy()
-        out[..., self.joint_index] = arr
-        return out
+        return self.robot.full_configurations(self.joints, qp, self.q_fixed)
 
     def __eq__(self, other: object) -> bool:
         if not isinstance(other, Task):
@@ -251,7 +223,7 @@ def _check_limits(arr, lo, hi, names, what) -> None:
 
 # ---- Cartesian -> joint: the one place ---------------------------------------------------
 def _is_pose(value: object) -> bool:
-    # Duck-typed pinocchio.SE3, so that only robot.py imports Pinocchio.
+    # Duck-typed pinocchio.SE3, so that tasks.py need not import Pinocchio (robot.py does).
     return hasattr(value, "translation") and hasattr(value, "rotation") and hasattr(value, "act")
 
 
@@ -328,6 +300,30 @@ def _seed_config(robot: Robot, idx: np.ndarray, q_fixed: np.ndarray, seed: objec
     )
 
 
+def via_pairs(
+    times: Sequence[float], points: Sequence[object], default_time: float | None = None
+) -> list[tuple[float, object]]:
+    """(t, point) pairs from via times and via points given apart: one point per time, or one
+    point for every time; a single point without a time is placed at `default_time`."""
+    times, points = list(times), list(points)
+    if points and not times and default_time is not None and len(points) == 1:
+        times = [default_time]
+    if not points and not times:
+        return []
+    if not points:
+        raise TaskError(f"{len(times)} via time(s) but no via point: give a point for them")
+    if not times:
+        raise TaskError(f"{len(points)} via points but no via time: give one time per point")
+    if len(points) == 1:
+        points = points * len(times)
+    if len(points) != len(times):
+        raise TaskError(
+            f"{len(points)} via points for {len(times)} via times: give one point per time, "
+            "or a single point for every time"
+        )
+    return list(zip(times, points, strict=True))
+
+
 def make_task(
     robot: Robot | str,
     start: object,
@@ -357,7 +353,7 @@ def make_task(
         joints = (joints,)
     robot.joint_indices(joints)  # unknown names fail here, before any IK
     if q_fixed is None:
-        qf = np.clip(np.zeros(robot.nq), robot.lower, robot.upper)
+        qf = robot.default_q_fixed()
     else:
         qf = robot.check_q(q_fixed)
     rng = np.random.default_rng(0) if rng is None else rng
@@ -377,82 +373,3 @@ def make_task(
     (q_start, _), *mid, (q_goal, _) = resolved
     via_objs = tuple(Via(t, q, p) for (t, _), (q, p) in zip(pairs, mid, strict=True))
     return Task(robot, joints, q_start, q_goal, via_objs, duration, dt, qf)
-
-
-def paper_task(
-    robot: Robot | str,
-    via: float | Sequence[float] | None = None,
-    two_via: bool = False,
-    rng: np.random.Generator | None = None,
-) -> Task:
-    """The paper's task for `scara`, `planar10` or `ur5` (5 s, dt = 0.01 s).
-
-    One-via: the preset via point at each time in `via` (default 1.5 s). Two-via (scara,
-    planar10): the two preset points, at 1.15 s and 1.60 s or at the two times given in `via`.
-    See docs/robots.md for the presets and how the Cartesian ones are read.
-    """
-    if isinstance(robot, str):
-        robot = load_robot(robot)
-    if robot.name not in PAPER_ROBOTS:
-        raise TaskError(
-            f"the paper has no task for robot {robot.name!r} (it has {', '.join(PAPER_ROBOTS)}); "
-            "build one with make_task or give start/goal/via points"
-        )
-    times = _via_times(via, two_via)
-
-    if robot.name == "scara":
-        if two_via:
-            presets = _SCARA["two_via"]
-            ts = times or tuple(p[0] for p in presets)
-            vias = [(t, q) for t, (_, q) in zip(ts, presets, strict=True)]
-        else:
-            vias = [(t, _SCARA["via"]) for t in times or (1.5,)]
-        return make_task(
-            robot, _SCARA["start"], _SCARA["goal"], vias, _SCARA["joints"], rng=rng, cartesian=False
-        )
-
-    if robot.name == "planar10":
-        joints = tuple(f"q{k}" for k in range(1, 11))
-        if two_via:
-            ts = times or tuple(p[0] for p in _PLANAR10_TWO_VIA)
-            vias = [(t, p) for t, (_, p) in zip(ts, _PLANAR10_TWO_VIA, strict=True)]
-            seed: object = _PLANAR10_VIA  # the redundant arm stays near the one-via posture
-        else:
-            vias = [(t, _PLANAR10_VIA) for t in times or (1.5,)]
-            seed = None
-        return make_task(robot, np.zeros(10), np.full(10, 0.5), vias, joints, rng=rng, seed=seed)
-
-    # ur5
-    if two_via:
-        raise TaskError("the paper has no two-via task for ur5: use --task one-via")
-    if robot.frame != "tool0":
-        raise TaskError(
-            f"the paper's UR5 points are positions of tool0, but the robot was loaded with frame "
-            f"{robot.frame!r}"
-        )
-    try:
-        base = robot.frame_placement("base")
-    except AltsPinError:
-        raise TaskError("ur5: the URDF has no 'base' frame for the paper's points") from None
-
-    def world(mm: tuple[float, float, float]) -> np.ndarray:
-        return base.act(np.asarray(mm, dtype=float) / 1000.0)
-
-    vias = [(t, world(_UR5_LANDMARK_MM)) for t in times or (1.5,)]
-    return make_task(robot, world(_UR5_START_MM), world(_UR5_GOAL_MM), vias, rng=rng, seed=UR5_SEED)
-
-
-def _via_times(via: float | Sequence[float] | None, two_via: bool) -> tuple[float, ...]:
-    """The via times asked for, () for the presets; TaskError on a wrong count."""
-    if via is None:
-        return ()
-    times = (via,) if isinstance(via, numbers.Real) else tuple(via)
-    try:
-        times = tuple(float(t) for t in times)
-    except (TypeError, ValueError):
-        raise TaskError(f"via times must be numbers of seconds, got {via!r}") from None
-    if two_via and len(times) != 2:
-        raise TaskError(f"a two-via task needs two via times, got {len(times)}")
-    if not times:
-        raise TaskError("give at least one via time")
-    return times

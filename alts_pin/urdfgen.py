@@ -1,6 +1,6 @@
 """URDF text for the paper's SCARA (eq. 30) and planar N-link arm (eq. 32).
 
-Pure text generation (no Pinocchio): `robot.py` falls back to these strings when `robots/*.urdf`
+Pure text generation (no Pinocchio): `urdf.py` falls back to these strings when `robots/*.urdf`
 is not shipped, and `alts-pin robots --generate` writes them there. Output is deterministic so
 the committed files can be compared with the generator in tests.
 """
@@ -132,23 +132,19 @@ def scara_urdf(l0: float = 0.10, l1: float = 0.10, l2: float = 0.10) -> str:
         _inertial(1.0, (0, 0, l0 / 2), 0.03),
     )
     body += _joint("q1", "revolute", "base_link", "link1", (0, 0, l0), (0, 0, 1), rev)
-    body += _link(
-        "link1",
-        [
-            _visual(_cylinder(r * 1.4, 0.02), (0, 0, 0), "grey"),
-            _visual(_box(2 * r, l1, 0.01), (0, l1 / 2, 0), "blue"),
-        ],
-        _inertial(0.2, (0, l1 / 2, 0), l1 / 2),
-    )
-    body += _joint("q2", "revolute", "link1", "link2", (0, l1, 0), (0, 0, 1), rev)
-    body += _link(
-        "link2",
-        [
-            _visual(_cylinder(r * 1.4, 0.02), (0, 0, 0), "grey"),
-            _visual(_box(2 * r, l2, 0.01), (0, l2 / 2, 0), "orange"),
-        ],
-        _inertial(0.2, (0, l2 / 2, 0), l2 / 2),
-    )
+    for k, (length, colour) in enumerate(((l1, "blue"), (l2, "orange")), start=1):
+        if k > 1:
+            body += _joint(
+                f"q{k}", "revolute", f"link{k - 1}", f"link{k}", (0, l1, 0), (0, 0, 1), rev
+            )
+        body += _link(
+            f"link{k}",
+            [
+                _visual(_cylinder(r * 1.4, 0.02), (0, 0, 0), "grey"),
+                _visual(_box(2 * r, length, 0.01), (0, length / 2, 0), colour),
+            ],
+            _inertial(0.2, (0, length / 2, 0), length / 2),
+        )
     body += _joint("q3", "revolute", "link2", "link3", (0, l2, 0), (0, 0, 1), rev)
     body += _link(
         "link3",

@@ -146,7 +146,16 @@ def test_help_exits_zero(capfd):
         ),
         (["plan", "--urdf", "ur5", "--via", "1.234"], r"not on the dt = 0.01 s grid", 1),
         (["plan", "--urdf", "ur5", "--task", "two-via"], r"no two-via task for ur5", 1),
-        (["plan", "--urdf", "THREE"], r"no paper task: give --start, --goal", 2),
+        (["plan", "--urdf", "THREE"], r"paper has no task for robot .*give start/goal", 1),
+        (["plan", "--urdf", "scara", "--duration", "4"], r"paper's tasks take 5 s at dt = 0.01", 1),
+        (
+            [
+                *("plan", "--urdf", "THREE", "--start", "0,0,0", "--goal", "1,1,1"),
+                *("--via-point", "0,0,0", "--via-point", "1,0,0"),
+            ],
+            r"2 via points but no via time",
+            1,
+        ),
         (
             ["plan", "--urdf", "scara", "--start", "0,x", "--goal", "0"],
             r"--start: expected comma-separated",

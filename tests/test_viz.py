@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import os
 import re
@@ -66,8 +67,13 @@ def test_page_holds_robot_geometry_markers_and_animation(results, name):
     # The landmark sphere sits at the via point's position.
     via = next(c for c in _by_type(cmds, "set_transform") if c["path"] == "/meshcat/markers/via_1")
     where = np.asarray(via["matrix"], float).reshape(4, 4, order="F")[:3, 3]
-    expected = result.vias[0]["position"] or scene.robot.position(
-        viz.full_configurations(scene.robot, result.joint_names, result.vias[0]["q"])
+    first = result.vias[0]
+    expected = (
+        first["position"]
+        if first["position"] is not None
+        else scene.robot.position(
+            viz.full_configurations(scene.robot, result.joint_names, first["q"])
+        )
     )
     np.testing.assert_allclose(where, expected, atol=1e-6)
 
@@ -114,8 +120,12 @@ def test_full_configurations_hold_unplanned_joints():
     np.testing.assert_allclose(q, [[0.1, 0.0, 0.3, 0.0], [0.2, 0.0, 0.4, 0.0]])
     held = viz.full_configurations(scara, ["q1"], [0.5], q_fixed=[0, 0.2, 0.1, 0.01])
     np.testing.assert_allclose(held, [0.5, 0.2, 0.1, 0.01])
-    with pytest.raises(AltsPinError, match="expected values of 2 joints"):
+    with pytest.raises(AltsPinError, match=r"expected 2 planned joint values \(q1, q2\)"):
         viz.full_configurations(scara, ["q1", "q2"], [0.1, 0.2, 0.3])
+    # One implementation: the viewer's is the robot's, which tasks use too.
+    task = alts_pin.make_task(scara, [0.3, 0.1], [0.4, 0.2], joints=["q3", "q1"])
+    np.testing.assert_array_equal(task.q_fixed, scara.default_q_fixed())
+    np.testing.assert_array_equal(task.full_q([[0.3, 0.1], [0.4, 0.2]]), q)
 
 
 def test_inline_display_survives_without_a_server(results):
@@ -136,8 +146,8 @@ def test_page_options_are_checked(results):
 
 
 def test_garbled_result_is_refused(results):
-    good = results["scara"].to_dict()
-    bad = Result.from_dict({**good, "q": np.asarray(good["q"])[:, :2]})
+    # Built directly, not read from a file (reading checks the shapes itself).
+    bad = dataclasses.replace(results["scara"], q=np.asarray(results["scara"].q)[:, :2])
     with pytest.raises(AltsPinError, match=r"q has shape \(501, 2\)"):
         viz.animate(bad)
 
@@ -160,7 +170,7 @@ def test_any_urdf_with_package_meshes_and_one_without_visuals(tmp_path):
     assert scene.write_html(tmp_path / "ur10.html").stat().st_size > 1e6
 
     # A URDF without any <visual>: drawn as a stick figure.
-    text = Path(alts_pin.robot.ROBOTS_DIR, "scara.urdf").read_text()
+    text = Path(alts_pin.urdf.ROBOTS_DIR, "scara.urdf").read_text()
     bare = tmp_path / "bare_arm.urdf"
     bare.write_text(re.sub(r"<visual>.*?</visual>", "", text, flags=re.S))
     robot = alts_pin.load_robot(bare)
@@ -171,7 +181,7 @@ def test_any_urdf_with_package_meshes_and_one_without_visuals(tmp_path):
 
 
 def test_missing_meshes_say_what_to_give(tmp_path):
-    text = Path(alts_pin.robot.ROBOTS_DIR, "scara.urdf").read_text()
+    text = Path(alts_pin.urdf.ROBOTS_DIR, "scara.urdf").read_text()
     path = tmp_path / "lost.urdf"
     mesh = '<mesh filename="package://nowhere/meshes/x.stl"/>'
     path.write_text(re.sub(r"<geometry>.*?</geometry>", f"<geometry>{mesh}</geometry>", text))
@@ -231,8 +241,8 @@ def test_plan_html_and_show(tmp_path, capsys):
     [
         (None, "result file not found"),
         ('{"robot": "scara",', "bad JSON"),
-        ('{"robot": "scara"}', "not an alts-pin result (no frame, joint_names"),
-        ("[1, 2]", "expected a JSON object"),
+        ('{"robot": "scara"}', "lacks 'frame', 'joint_names'"),
+        ("[1, 2]", "must be a JSON object"),
     ],
 )
 def test_show_refuses_missing_or_garbled_files(tmp_path, capsys, content, message):
@@ -251,7 +261,8 @@ def test_show_refuses_a_result_with_wrong_shapes(results, tmp_path, capsys):
     path = tmp_path / "short.json"
     path.write_text(json.dumps(d))
     assert main(["show", str(path), "--html", str(tmp_path / "x.html")]) == 1
-    assert "q has shape (10, 3)" in capsys.readouterr().err
+    err = capsys.readouterr().err
+    assert "q must have shape" in err and "(10, 3)" in err
 
 
 def _start_view(tmp_path: Path, results) -> tuple[subprocess.Popen, str, int]:

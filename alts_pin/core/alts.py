@@ -32,6 +32,7 @@ class Problem:
     x0: np.ndarray
     targets: cost_mod.Targets
     scale: np.ndarray  # (g − x0) with the paper's scaling, else ones
+    weights: cost_mod.CostWeights = field(default_factory=cost_mod.CostWeights)  # eq. (31)
 
     @property
     def goal(self) -> np.ndarray:
@@ -65,10 +66,10 @@ class Rollouts:
             {k: v[idx] for k, v in self.terms.items()},
         )
 
-    def rebased(self, old: "Space", new: "Space") -> "Rollouts":
+    def rebased(self, old: "Space", new: "Space", weights: cost_mod.CostWeights) -> "Rollouts":
         """The same rollouts with eq. (31)'s basis term priced on another basis."""
         n = self.step.shape[-1]
-        delta = cost_mod.CostWeights().basis * (new.rows_sq - old.rows_sq)[:, :n].sum(axis=0)
+        delta = weights.basis * (new.rows_sq - old.rows_sq)[:, :n].sum(axis=0)
         terms = dict(self.terms, basis=self.terms["basis"] + delta.sum())
         return Rollouts(self.phi, self.q, self.qd, self.qdd, self.f, self.step + delta, terms)
 
@@ -107,6 +108,28 @@ class Space:
         return cls(basis, rows, rows_sq, dom, coef, pi2.exploration_gain(rows, dom))
 
 
+@dataclass(frozen=True)
+class Update:
+    """One PI² update: the noiseless policy's cost after it, rollouts so far, basis event."""
+
+    update: int
+    cost: float
+    rollouts: int
+    basis_changed: bool = False  # a new basis was adopted (ALTS)
+    basis_event: str | None = None  # "kept" or "reverted" when basis learning ran
+
+
+@dataclass(frozen=True)
+class BasisTrial:
+    """A basis tried by basis learning at `update`, the refit's cost, and whether it was kept."""
+
+    update: int
+    basis: Basis
+    cost_before: float
+    cost_after: float
+    kept: bool
+
+
 @dataclass
 class Learned:
     """What a learning run returns: final policy, its rollout, and the history."""
@@ -115,8 +138,8 @@ class Learned:
     w: np.ndarray
     final: Rollouts  # the noiseless final policy (K = 1)
     initial: Rollouts  # the noiseless policy before any update
-    history: list = field(default_factory=list)
-    bases: list = field(default_factory=list)
+    history: list[Update] = field(default_factory=list)
+    bases: list[BasisTrial] = field(default_factory=list)
     rollouts: int = 0
 
 
@@ -124,7 +147,7 @@ def evaluate(dmp: DMP, space: Space, problem: Problem, phi: np.ndarray) -> Rollo
     """Rollouts of basis values φ (K, D, N+1) and their cost, eq. (31) (Algorithm 4)."""
     f = dmp.h * phi * problem.scale[:, None]
     q, qd, qdd = dmp.integrate(problem.x0, problem.goal, f)
-    terms = cost_mod.step_costs(q, qd, qdd, f, space.rows_sq, problem.targets)
+    terms = cost_mod.step_costs(q, qd, qdd, f, space.rows_sq, problem.targets, problem.weights)
     return Rollouts(phi, q, qd, qdd, f, cost_mod.per_step(terms), cost_mod.totals(terms))
 
 
@@ -151,19 +174,10 @@ def learn(
     best = cur
     pool: Rollouts | None = None
     stalls, alternations, n_rollouts = 0, 0, 0
-    n_par = space.basis.n_kernels if dual else space.rows.shape[-1]
     for u in range(config.updates):
-        frac = u / max(config.updates - 1, 1)
-        level = config.noise * config.anneal**frac  # geometric annealing
-        sigma = pi2.noise_sigma(space.gain2, problem.scale, window, level)
-        n_new = config.rollouts if pool is None else config.rollouts - config.reuse
-        eps = pi2.sample(rng, n_new, sigma, n_par)
-        phi = policy_phi(space, w) + pi2.perturbation(space.rows, eps, space.dominant, space.coef)
-        new = evaluate(dmp, space, problem, phi)
+        level = config.noise * config.anneal ** (u / max(config.updates - 1, 1))  # geometric
+        pool, w, n_new = _pi2_update(dmp, space, problem, w, pool, config, rng, level, window)
         n_rollouts += n_new
-        pool = new if pool is None else Rollouts.concat(new, pool)
-        P = pi2.probabilities(pi2.cost_to_go(pool.step), config.eliteness)
-        w = w + pi2.update(space.rows, pool.phi, w, P)
         prev = cur
         cur = evaluate(dmp, space, problem, policy_phi(space, w))
         best = _better(best, pool, cur)
@@ -172,17 +186,12 @@ def learn(
         pool = pool.take(order[: config.reuse]) if config.reuse else None
         J_prev, J = float(prev.total[0]), float(cur.total[0])
         stalls = stalls + 1 if (J_prev - J) < config.stall * J_prev else 0
-        entry = {
-            "update": u + 1,
-            "cost": J,
-            "rollouts": n_rollouts,
-            "basis_changed": False,
-            "basis_event": None,
-        }
-        out.history.append(entry)
-        if basis_learning == "none" or stalls < config.patience:
-            continue
-        if alternations >= config.alternations:
+        if (
+            basis_learning == "none"
+            or stalls < config.patience
+            or alternations >= config.alternations
+        ):
+            out.history.append(Update(u + 1, J, n_rollouts))
             continue
         stalls, alternations = 0, alternations + 1
         trial, w_new, refit = _try_basis(
@@ -190,27 +199,32 @@ def learn(
         )
         J_new = float(refit.total[0])
         kept = J_new <= J  # monotone improvement, enforced: a worse basis is reverted
-        out.bases.append(
-            {
-                "update": u + 1,
-                "centers": trial.basis.centers.tolist(),
-                "widths": trial.basis.widths.tolist(),
-                "cost_before": J,
-                "cost_after": J_new,
-                "kept": kept,
-            }
-        )
-        entry["basis_event"] = "kept" if kept else "reverted"
-        entry["basis_changed"] = kept and basis_learning == "gmm"
+        out.bases.append(BasisTrial(u + 1, trial.basis, J, J_new, kept))
+        event = "kept" if kept else "reverted"
         if kept:
             # φ and the trajectory costs of the reused rollouts do not depend on the basis:
             # keep them (same rollout budget as without a change), re-priced on the new basis.
-            pool = pool.rebased(space, trial) if pool is not None else None
+            pool = pool.rebased(space, trial, problem.weights) if pool is not None else None
             space, w, cur = trial, w_new, refit
-            entry["cost"] = J_new
+            J = J_new
             best = _better(best, refit, refit)
+        out.history.append(Update(u + 1, J, n_rollouts, kept and basis_learning == "gmm", event))
     out.basis, out.w, out.final, out.rollouts = space.basis, w, cur, n_rollouts
     return out
+
+
+def _pi2_update(dmp, space, problem, w, pool, config, rng, level, window):
+    """One PI² / PI²-DP update (eqs. 15–20): new noisy rollouts joined to the reused pool,
+    path probabilities, Δw. Returns (pool, w, number of new rollouts)."""
+    sigma = pi2.noise_sigma(space.gain2, problem.scale, window, level)
+    n_new = config.rollouts if pool is None else config.rollouts - config.reuse
+    n_par = space.basis.n_kernels if space.dominant is not None else space.rows.shape[-1]
+    eps = pi2.sample(rng, n_new, sigma, n_par)
+    phi = policy_phi(space, w) + pi2.perturbation(space.rows, eps, space.dominant, space.coef)
+    new = evaluate(dmp, space, problem, phi)
+    pool = new if pool is None else Rollouts.concat(new, pool)
+    P = pi2.probabilities(pi2.cost_to_go(pool.step), config.eliteness)
+    return pool, w + pi2.update(space.rows, pool.phi, w, P), n_new
 
 
 def _try_basis(dmp, problem, space, best, elites, config, rng, basis_learning, dual):

@@ -33,8 +33,7 @@ def uniform(n_joints: int, n_kernels: int) -> Basis:
 
 def normalized_kernels(s: np.ndarray, basis: Basis) -> np.ndarray:
     """γ_i(s) of eq. (5), (D, N+1, Γ); a log-domain softmax, so narrow kernels never give 0/0."""
-    z = -0.5 * ((s[None, :, None] - basis.centers[:, None, :]) / basis.widths[:, None, :]) ** 2
-    return softmax(z, axis=-1)
+    return softmax(_exponent(s, basis), axis=-1)
 
 
 def ilwr_rows(s: np.ndarray, basis: Basis) -> np.ndarray:
@@ -50,5 +49,9 @@ def lwr_rows(s: np.ndarray, basis: Basis) -> np.ndarray:
 
 def dominant_kernel(s: np.ndarray, basis: Basis) -> np.ndarray:
     """Index of the most active kernel at each step (PI²-DP), shape (D, N+1)."""
-    z = -0.5 * ((s[None, :, None] - basis.centers[:, None, :]) / basis.widths[:, None, :]) ** 2
-    return np.argmax(z, axis=-1)
+    return np.argmax(_exponent(s, basis), axis=-1)
+
+
+def _exponent(s: np.ndarray, basis: Basis) -> np.ndarray:
+    """The exponent −(s − c_i)² / (2σ_i²) of the kernels of eq. (5), (D, N+1, Γ)."""
+    return -0.5 * ((s[None, :, None] - basis.centers[:, None, :]) / basis.widths[:, None, :]) ** 2

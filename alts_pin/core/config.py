@@ -1,7 +1,7 @@
 """Every hyper-parameter of a plan in one frozen, validated config; keys are the CLI options."""
 
 import difflib
-from dataclasses import asdict, dataclass, fields
+from dataclasses import Field, asdict, dataclass, fields
 
 from ..errors import ConfigError
 
@@ -35,7 +35,7 @@ class Config:
             v = getattr(self, f.name)
             if v is None:
                 continue
-            kind = int if f.type in ("int", int) else bool if f.type in ("bool", bool) else float
+            kind = _kind(f)
             if kind is bool:
                 if not isinstance(v, bool):
                     raise ConfigError(f"option {f.name} must be true or false, got {v!r}")
@@ -83,13 +83,58 @@ class Config:
     @classmethod
     def from_options(cls, **options) -> "Config":
         """A config from keyword options; an unknown name is an error that suggests the closest."""
-        names = [f.name for f in fields(cls)]
         for key in options:
-            if key not in names:
-                close = difflib.get_close_matches(key, names, n=1)
-                hint = f"; did you mean {close[0]!r}?" if close else f"; known: {', '.join(names)}"
-                raise ConfigError(f"unknown option {key!r}{hint}")
+            _field(key)
         return cls(**options)
+
+    @staticmethod
+    def parse(name: str, text: str) -> object:
+        """The value of option `name` written as text (`--set name=text`), typed by its field.
+
+        Raises ConfigError for an unknown name or a text that is not of the option's type; the
+        range checks happen when the Config is built.
+        """
+        f = _field(name)
+        kind, text = _kind(f), text.strip()
+        if text.lower() in ("none", "default") and _optional(f):
+            return None
+        if kind is bool:
+            if text.lower() in ("1", "true", "yes", "on"):
+                return True
+            if text.lower() in ("0", "false", "no", "off"):
+                return False
+            raise ConfigError(f"option {name}: expected true or false, got {text!r}")
+        try:
+            return int(text) if kind is int else float(text)
+        except ValueError:
+            raise ConfigError(f"option {name}: expected a number, got {text!r}") from None
+
+    @staticmethod
+    def canonical(name: str, value: object) -> object:
+        """One form per setting (5 and 5.0 of a float option are one setting): for run keys."""
+        if value is None or isinstance(value, bool) or _kind(_field(name)) is not float:
+            return value
+        return float(value)
 
     def to_dict(self) -> dict:
         return asdict(self)
+
+
+def _field(name: str) -> Field:
+    """The Config field called `name`; an unknown name is an error that suggests the closest."""
+    by_name = {f.name: f for f in fields(Config)}
+    if name not in by_name:
+        close = difflib.get_close_matches(name, list(by_name), n=1)
+        hint = f"; did you mean {close[0]!r}?" if close else f"; known: {', '.join(by_name)}"
+        raise ConfigError(f"unknown option {name!r}{hint}")
+    return by_name[name]
+
+
+def _kind(f: Field) -> type:
+    """int, bool or float: the type of an option's value (annotations are strings or types)."""
+    text = f.type if isinstance(f.type, str) else getattr(f.type, "__name__", str(f.type))
+    return int if text == "int" else bool if text == "bool" else float
+
+
+def _optional(f: Field) -> bool:
+    return "None" in str(f.type)

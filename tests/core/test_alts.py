@@ -1,7 +1,9 @@
+import dataclasses
+
 import numpy as np
 import pytest
 
-from alts_pin.core import alts
+from alts_pin.core import alts, cost
 from alts_pin.core.basis import Basis, uniform_width
 from alts_pin.core.config import Config
 from alts_pin.core.cost import Targets
@@ -62,9 +64,9 @@ def test_a_rejected_basis_leaves_the_policy_unchanged(monkeypatch):
     monkeypatch.setattr(alts, "learn_basis", useless)
     tried = _learn("gmm", 5, updates=120)
     plain = _learn("none", 5, updates=120)
-    events = [h["basis_event"] for h in tried.history if h["basis_event"]]
+    events = [h.basis_event for h in tried.history if h.basis_event]
     assert events and set(events) == {"reverted"}
-    assert all(b["cost_after"] > b["cost_before"] for b in tried.bases)
+    assert all(b.cost_after > b.cost_before for b in tried.bases)
     np.testing.assert_array_equal(tried.w, plain.w)  # every update after a revert is as if
     np.testing.assert_array_equal(tried.final.q, plain.final.q)  # no basis had been tried
 
@@ -73,16 +75,16 @@ def test_kept_bases_never_raise_the_cost_and_all_are_recorded():
     out = _learn("gmm", 1, updates=120)
     assert out.bases, "the stall trigger never fired"
     for b in out.bases:
-        assert (b["cost_after"] <= b["cost_before"]) == b["kept"]
-    kept = [b for b in out.bases if b["kept"]]
+        assert (b.cost_after <= b.cost_before) == b.kept
+    kept = [b for b in out.bases if b.kept]
     if kept:
-        np.testing.assert_allclose(out.basis.centers, kept[-1]["centers"])
+        np.testing.assert_allclose(out.basis.centers, kept[-1].basis.centers)
 
 
 def test_restart_control_keeps_the_basis():
     _, _, basis, _ = _setup()
     out = _learn("restart", 2, updates=120)
-    assert any(h["basis_event"] for h in out.history)
+    assert any(h.basis_event for h in out.history)
     np.testing.assert_array_equal(out.basis.centers, basis.centers)
 
 
@@ -121,16 +123,18 @@ def test_every_method_spends_the_same_rollout_budget(learning):
     out = _learn(learning, 0, updates=120)
     cfg = Config(updates=120)
     assert out.rollouts == cfg.rollouts + 119 * (cfg.rollouts - cfg.reuse)
-    assert out.history[-1]["rollouts"] == out.rollouts
+    assert out.history[-1].rollouts == out.rollouts
 
 
 def test_reused_rollouts_are_repriced_exactly_on_a_new_basis():
     dmp, problem, basis, w = _setup()
+    # a basis weight other than eq. (31)'s: the re-pricing must use the problem's own weights
+    problem = dataclasses.replace(problem, weights=cost.CostWeights(basis=7.0))
     old = alts.Space.of(dmp, basis, True)
     new_basis = Basis(basis.centers * 0.9, basis.widths * 0.7)
     new = alts.Space.of(dmp, new_basis, True)
     phi = alts.policy_phi(old, w) + np.random.default_rng(0).normal(0, 5, (4, 3, 501))
-    moved = alts.evaluate(dmp, old, problem, phi).rebased(old, new)
+    moved = alts.evaluate(dmp, old, problem, phi).rebased(old, new, problem.weights)
     fresh = alts.evaluate(dmp, new, problem, phi)
     np.testing.assert_allclose(moved.step, fresh.step, rtol=1e-12)
     np.testing.assert_allclose(moved.terms["basis"], fresh.terms["basis"], rtol=1e-12)

@@ -13,7 +13,8 @@ matrix, so all joints are one solve with D right-hand sides.
 
 `soft_optimum` minimises the same three trajectory terms of eq. (31) with their weights and no
 hard constraint: the true lower bound of acceleration + via + terminal for any trajectory that
-starts at rest at the start. Pure numpy.
+starts at rest at the start. Given a DMP, it adds eq. (31)'s forcing term, the forcing being
+`core.dmp.target_forcing` of the trajectory. Pure numpy.
 """
 
 from __future__ import annotations
@@ -22,8 +23,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .core import cost as cost_mod
-from .core.dmp import demo_derivatives
+from ..core import cost as cost_mod
+from ..core.dmp import DMP, demo_derivatives, target_forcing
 
 TRAJECTORY_TERMS = ("acceleration", "via", "terminal")
 WEIGHTS = cost_mod.CostWeights()  # eq. (31)
@@ -85,6 +86,13 @@ def trajectory_terms(
     return {k: float(tot[k]) for k in TRAJECTORY_TERMS}
 
 
+def _points(start, goal, via_steps, via_q) -> tuple[np.ndarray, ...]:
+    """start, goal (D,), via steps (V,) and via values (V, D) as float / int arrays."""
+    start, goal = np.asarray(start, float), np.asarray(goal, float)
+    steps = np.asarray(via_steps, dtype=int).reshape(-1)
+    return start, goal, steps, np.asarray(via_q, float).reshape(len(steps), len(start))
+
+
 def min_acceleration(
     start: np.ndarray,
     goal: np.ndarray,
@@ -99,9 +107,7 @@ def min_acceleration(
     start, goal (D,); via_steps (V,) grid indices in 1 … N−2; via_q (V, D). Zero end velocity
     means x_{N−1} = x_N = goal.
     """
-    start, goal = np.asarray(start, float), np.asarray(goal, float)
-    steps = np.asarray(via_steps, dtype=int).reshape(-1)
-    vq = np.asarray(via_q, float).reshape(len(steps), len(start))
+    start, goal, steps, vq = _points(start, goal, via_steps, via_q)
     if n_steps < 3:
         raise ValueError(f"need at least 3 steps, got {n_steps}")
     if np.any(steps < 1) or np.any(steps > n_steps - 2) or len(set(steps.tolist())) != len(steps):
@@ -129,33 +135,26 @@ def soft_optimum(
     n_steps: int,
     dt: float,
     weights: cost_mod.CostWeights = WEIGHTS,
-    forcing: tuple[float, float] | None = None,
+    forcing: DMP | None = None,
 ) -> Reference:
     """The minimum of acceleration + via + terminal terms of eq. (31), start fixed, from rest.
 
     A lower bound on any planner's trajectory-only cost (the vias and goal are soft here, as in
-    eq. 31), so it may stop short of the goal when the terminal weight is weak. With
-    `forcing` = (τ_x, α_x) the forcing term ½ Σ a_f² is minimised too, a_f being the forcing
-    that makes the transformation system (core/dmp.py) follow the trajectory: then it is a lower
-    bound on eq. (31) without its basis term for any DMP with that transformation system.
+    eq. 31), so it may stop short of the goal when the terminal weight is weak. With a DMP as
+    `forcing` the forcing term ½ Σ a_f² is minimised too, a_f being the forcing that makes the
+    DMP's transformation system follow the trajectory (`core.dmp.target_forcing`): then it is a
+    lower bound on eq. (31) without its basis term for any DMP with that transformation system.
     """
-    start, goal = np.asarray(start, float), np.asarray(goal, float)
-    steps = np.asarray(via_steps, dtype=int).reshape(-1)
-    vq = np.asarray(via_q, float).reshape(len(steps), len(start))
+    start, goal, steps, vq = _points(start, goal, via_steps, via_q)
     n, d = n_steps, len(start)
     acc = second_differences(n, dt)
     blocks, rhs = [np.sqrt(0.5 * weights.acceleration) * acc], [np.zeros((n, d))]
     if forcing is not None:
-        tau_x, alpha_x = forcing
-        beta_x = alpha_x / 4.0
-        vel_rows = np.zeros((n, n + 1))  # ẋ_i for i < N: ẋ_0 = 0, ẋ_i = (x_i − x_{i−1}) / dt
-        i = np.arange(1, n)
-        vel_rows[i, i], vel_rows[i, i - 1] = 1.0 / dt, -1.0 / dt
-        pos_rows = np.eye(n, n + 1)
-        # a_f,i = τ_x² ẍ_i + α_x β_x (x_i − g) + α_x τ_x ẋ_i, as target_forcing computes it
-        f_rows = tau_x**2 * acc + alpha_x * beta_x * pos_rows + alpha_x * tau_x * vel_rows
-        blocks.append(np.sqrt(0.5) * f_rows)
-        rhs.append(np.sqrt(0.5) * alpha_x * beta_x * np.broadcast_to(goal, (n, d)))
+        # a_f = F x − α_x β_x g (target_forcing at x = ẋ = ẍ = 0). The offset is written as this
+        # product, not taken from target_forcing, whose α_x (β_x g) rounds differently: the
+        # bound keeps its bits in the tables.
+        blocks.append(np.sqrt(0.5) * _forcing_rows(forcing, acc, dt))
+        rhs.append(np.sqrt(0.5) * forcing.alpha_x * forcing.beta_x * np.broadcast_to(goal, (n, d)))
     for m, v in zip(steps, vq, strict=True):
         row = np.zeros((1, n + 1))
         row[0, m] = np.sqrt(weights.via)
@@ -178,10 +177,23 @@ def soft_optimum(
     t = np.arange(n + 1) * dt
     terms = trajectory_terms(q, dt, goal, steps, vq, weights)
     if forcing is not None:
-        tau_x, alpha_x = forcing
-        f = tau_x**2 * qdd - alpha_x * (alpha_x / 4.0 * (goal - q) - tau_x * qd)
-        terms["forcing"] = float(0.5 * (f[:-1] ** 2).sum())
+        f = target_forcing(forcing, q.T, qd.T, qdd.T, goal)  # the core's is time-last
+        terms["forcing"] = float(0.5 * (f[:, :-1] ** 2).sum())
     return Reference(t, q, qd, qdd, terms)
+
+
+def _forcing_rows(dmp: DMP, acc: np.ndarray, dt: float) -> np.ndarray:
+    """F (N, N+1): the part of a_f of steps i < N that is linear in the positions x (N+1,).
+
+    `target_forcing` is affine in (x, ẋ, ẍ), and ẋ, ẍ are linear in x on the grid: applied with
+    g = 0 to the rows that pick x_i, ẋ_i and ẍ_i (ẍ_i = `acc`), it gives F.
+    """
+    n = acc.shape[0]
+    vel_rows = np.zeros((n, n + 1))  # ẋ_i for i < N: ẋ_0 = 0, ẋ_i = (x_i − x_{i−1}) / dt
+    i = np.arange(1, n)
+    vel_rows[i, i], vel_rows[i, i - 1] = 1.0 / dt, -1.0 / dt
+    pos_rows = np.eye(n, n + 1)
+    return target_forcing(dmp, pos_rows, vel_rows, acc, np.zeros(n))
 
 
 def for_task(task, weights: cost_mod.CostWeights = WEIGHTS) -> Reference:
@@ -195,9 +207,9 @@ def for_task(task, weights: cost_mod.CostWeights = WEIGHTS) -> Reference:
 def soft_for_task(
     task,
     weights: cost_mod.CostWeights = WEIGHTS,
-    forcing: tuple[float, float] | None = None,
+    forcing: DMP | None = None,
 ) -> Reference:
-    """`soft_optimum` for a `tasks.Task`; `forcing` = (τ_x, α_x) adds eq. (31)'s forcing term."""
+    """`soft_optimum` for a `tasks.Task`; a DMP as `forcing` adds eq. (31)'s forcing term."""
     vq = np.array([v.q for v in task.vias]).reshape(-1, task.n_joints)
     return soft_optimum(
         task.start, task.goal, task.via_steps, vq, task.n_steps, task.dt, weights, forcing

@@ -4,8 +4,8 @@ import numpy as np
 import pytest
 
 from alts_pin import load_robot, paper_task
-from alts_pin import reference as ref
 from alts_pin.core.config import Config
+from alts_pin.paper import reference as ref
 from alts_pin.planner import make_dmp, plan
 
 
@@ -71,7 +71,7 @@ def test_same_discretisation_as_the_planner_and_below_every_planner():
         assert ref.soft_for_task(task).cost < planner
         # with the forcing term: a bound on eq. (31) without its basis term, for any DMP
         dmp = make_dmp("ilwr", task, Config())
-        bound = ref.soft_for_task(task, forcing=(dmp.tau_x, dmp.alpha_x))
+        bound = ref.soft_for_task(task, forcing=dmp)
         assert bound.cost < res.cost["total"] - res.cost["terms"]["basis"]
         # its forcing is the planner's forcing when evaluated on the planner's trajectory
         qd, qdd = ref.derivatives(res.q, task.dt)

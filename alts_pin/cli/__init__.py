@@ -1,0 +1,81 @@
+"""`alts-pin` command line: argv in, text and files out, one-line errors.
+
+Every user error (AltsPinError, bad options, unwritable files) ends as exactly one line
+`alts-pin: error: ...` on stderr: exit code 2 for bad command-line usage, 1 for bad input data
+(unknown robot, malformed URDF, unreachable point, ...). Bugs still show their traceback.
+One module per sub-command: `robots`, `plan`, `show`, `reproduce`; `common` holds what they share.
+"""
+
+from __future__ import annotations
+
+import re
+import sys
+from collections.abc import Sequence
+
+from ..errors import AltsPinError
+from . import plan, reproduce, robots, show
+from .common import PROG, Parser, UsageError
+
+__all__ = ["main"]
+
+
+def _build_parser() -> Parser:
+    p = Parser(prog=PROG, description="Via-point trajectory learning on Pinocchio robots.")
+    sub = p.add_subparsers(dest="command", metavar="COMMAND", parser_class=Parser)
+    for command in (robots, plan, show, reproduce):
+        command.add_parser(sub)
+    return p
+
+
+# ---- entry point -------------------------------------------------------------------------
+_VALUE_OPTIONS = ("--start", "--goal", "--via-point")
+_NEGATIVE = re.compile(r"^-\d|^-\.\d")
+
+
+def _join_negative_values(argv: list[str]) -> list[str]:
+    # argparse takes "--start -0.1,0.2" for two options; glue a value that starts with a minus
+    # sign and a digit to its option ("--start=-0.1,0.2").
+    out: list[str] = []
+    i = 0
+    while i < len(argv):
+        a = argv[i]
+        if a in _VALUE_OPTIONS and i + 1 < len(argv) and _NEGATIVE.match(argv[i + 1]):
+            out.append(f"{a}={argv[i + 1]}")
+            i += 2
+            continue
+        out.append(a)
+        i += 1
+    return out
+
+
+def _error(message: str, code: int) -> int:
+    first = " ".join(str(message).split())  # one line, whatever the message held
+    print(f"{PROG}: error: {first}", file=sys.stderr)
+    return code
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Run the command line; return the exit code (0 ok, 1 bad input, 2 bad usage)."""
+    args_list = list(sys.argv[1:] if argv is None else argv)
+    parser = _build_parser()
+    try:
+        args = parser.parse_args(_join_negative_values(args_list))
+        if args.command is None:
+            raise UsageError(
+                "choose a command: robots, plan, show or reproduce (see alts-pin --help)"
+            )
+        return args.func(args)
+    except UsageError as exc:
+        return _error(str(exc), 2)
+    except AltsPinError as exc:
+        return _error(str(exc), 1)
+    except OSError as exc:
+        return _error(f"{exc.strerror or exc}: {exc.filename or ''}".rstrip(": "), 1)
+    except KeyboardInterrupt:
+        return _error("interrupted", 130)
+    except SystemExit as exc:  # --help / --version: argparse's normal exits
+        return exc.code if isinstance(exc.code, int) else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

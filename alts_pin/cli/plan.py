@@ -1,0 +1,191 @@
+"""`alts-pin plan`: resolve a task (a paper preset or the user's points), plan it, write files."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+
+import numpy as np
+
+from .. import demo as demo_mod
+from ..core.config import Config
+from ..paper.presets import DEFAULT_VIA_TIME, paper_task
+from ..planner import METHODS, plan
+from ..tasks import Task, make_task, via_pairs
+from ..urdf import load_robot
+from .common import (
+    PROG,
+    UsageError,
+    add_package_dir,
+    add_view_options,
+    planner_options,
+    print_result,
+    view,
+)
+
+
+def add_parser(sub: argparse._SubParsersAction) -> None:
+    pl = sub.add_parser(
+        "plan",
+        help="plan a via-point trajectory (or, with --task-only, resolve and print the task)",
+        description=(
+            "Plan a via-point trajectory. A known robot (ur5, scara, planar10) gets the paper's "
+            "task "
+            "unless --start/--goal are given; any other URDF needs --start, --goal and optionally "
+            "--via-point. A point is comma-separated numbers: joint values (rad or m) of the "
+            "planned joints, or 3 numbers = a Cartesian position (m, world frame) solved by IK."
+        ),
+    )
+    pl.add_argument("--urdf", required=True, metavar="NAME|PATH", help="robot name or URDF file")
+    pl.add_argument("--frame", help="end-effector frame (default: the robot's)")
+    add_package_dir(pl)
+    pl.add_argument(
+        "--task",
+        choices=("one-via", "two-via"),
+        default="one-via",
+        help="which paper task (default: one-via)",
+    )
+    pl.add_argument(
+        "--via",
+        type=float,
+        action="append",
+        metavar="SECONDS",
+        help="via time in s (repeatable; default 1.5, or 1.15 and 1.60 for two-via)",
+    )
+    pl.add_argument("--start", metavar="VALUES", help="start point, e.g. 0,0,0 or 0.1,0.2,0.3")
+    pl.add_argument("--goal", metavar="VALUES", help="goal point")
+    pl.add_argument(
+        "--via-point",
+        action="append",
+        default=[],
+        metavar="VALUES",
+        help="via point (repeatable, one per --via time; one point may serve every time)",
+    )
+    pl.add_argument(
+        "--joints",
+        metavar="NAMES",
+        help="comma-separated planned joints (default: all joints; others stay at 0)",
+    )
+    pl.add_argument(
+        "--cartesian",
+        action="store_true",
+        help="read 3-value points as Cartesian even when 3 joints are planned",
+    )
+    pl.add_argument("--duration", type=float, default=5.0, help="seconds (default 5)")
+    pl.add_argument("--dt", type=float, default=0.01, help="time step in s (default 0.01)")
+    pl.add_argument("--ik-seed", type=int, default=0, help="seed of the IK restarts (default 0)")
+    pl.add_argument("--task-only", action="store_true", help="print the resolved task, no plan")
+    _add_planner_options(pl)
+    add_view_options(pl)
+    pl.set_defaults(func=run)
+
+
+def _add_planner_options(pl: argparse.ArgumentParser) -> None:
+    g = pl.add_argument_group("planner")
+    g.add_argument("--method", choices=tuple(METHODS), default="alts", help="default: alts")
+    g.add_argument("--seed", type=int, default=0, help="seed of every random draw (default 0)")
+    g.add_argument("--updates", type=int, help=f"PI² updates (default {Config.updates})")
+    g.add_argument("--rollouts", type=int, help=f"rollouts per update (default {Config.rollouts})")
+    g.add_argument("--basis", type=int, help=f"kernels Γ per joint (default {Config.basis})")
+    g.add_argument(
+        "--noise", type=float, help=f"RMS forcing exploration (default {Config.noise:g})"
+    )
+    g.add_argument(
+        "--set",
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        help="any other planner option, e.g. --set anneal=0.05 (see docs/algorithm.md)",
+    )
+    g.add_argument("--demo", metavar="CSV", help="demonstration: columns t, q1..qD (header ok)")
+    g.add_argument("--json", metavar="PATH", help="write the result as JSON")
+    g.add_argument("--plot", metavar="PATH.png", help="write a figure of the run (PNG)")
+
+
+def run(args: argparse.Namespace) -> int:
+    task = _resolve_task(args)
+    _print_task(task)
+    if args.task_only:
+        return 0
+    options = planner_options(args)
+    demo = demo_mod.read_csv(args.demo) if args.demo else None
+    result = plan(task, args.method, seed=args.seed, demo=demo, **options)
+    print_result(result)
+    for text in result.warnings:
+        print(f"{PROG}: warning: {text}", file=sys.stderr)
+    if args.json:
+        print(f"wrote {result.to_json(args.json)}")
+    if args.plot:
+        from .. import plots  # matplotlib only when a figure is asked for
+
+        print(f"wrote {plots.run_figure(result, task, args.plot)}")
+    return view(result, args, task.robot)
+
+
+def _parse_values(text: str, option: str) -> np.ndarray:
+    try:
+        values = [float(x) for x in text.split(",") if x.strip()]
+    except ValueError:
+        raise UsageError(f"{option}: expected comma-separated numbers, got {text!r}") from None
+    if not values:
+        raise UsageError(f"{option}: expected comma-separated numbers, got {text!r}")
+    return np.asarray(values)
+
+
+def _resolve_task(args: argparse.Namespace) -> Task:
+    """The task the `plan` arguments describe: the paper's preset when no point is given (the
+    library refuses robots and grids it has no preset for), else the user's points."""
+    robot = load_robot(args.urdf, frame=args.frame, package_dirs=args.package_dir)
+    rng = np.random.default_rng(args.ik_seed)
+    if args.start is None and args.goal is None and not args.via_point:
+        if args.joints or args.cartesian:
+            raise UsageError("--joints and --cartesian apply only with --start/--goal")
+        two_via = args.task == "two-via"
+        return paper_task(robot, args.via, two_via, rng, duration=args.duration, dt=args.dt)
+    if args.task != "one-via":
+        raise UsageError("--task applies to the paper's tasks, not with --start/--goal")
+    if args.start is None or args.goal is None:
+        raise UsageError("a custom task needs both --start and --goal")
+    points = [_parse_values(v, "--via-point") for v in args.via_point]
+    joints = None if args.joints is None else [j.strip() for j in args.joints.split(",")]
+    return make_task(
+        robot,
+        _parse_values(args.start, "--start"),
+        _parse_values(args.goal, "--goal"),
+        via_pairs(args.via or [], points, default_time=DEFAULT_VIA_TIME),
+        joints=[j for j in joints if j] if joints is not None else None,
+        duration=args.duration,
+        dt=args.dt,
+        rng=rng,
+        cartesian=True if args.cartesian else None,
+    )
+
+
+def _print_task(task: Task) -> None:
+    """Print the task: planned joints, each point in joint space (rad) and its FK (mm)."""
+    r = task.robot
+    vias = len(task.vias)
+    print(
+        f"robot {r.name} ({r.nq} DOF), frame {r.frame}; {vias} via point{'s' * (vias != 1)}; "
+        f"duration {task.duration:g} s, dt {task.dt:g} s ({task.n_steps} steps)"
+    )
+    print(f"planned joints: {', '.join(task.joints)}")
+    fixed = [j for j in r.joint_names if j not in task.joints]
+    if fixed:
+        idx = r.joint_indices(fixed)
+        held = ", ".join(f"{j} = {v:g}" for j, v in zip(fixed, task.q_fixed[idx], strict=True))
+        print(f"held joints: {held}")
+    if r.name == "ur5" and r.model.existFrame("base"):
+        print("(the paper gives UR5 points in the URDF's base frame: (-x, -y, z) of these)")
+    rows = [("start", 0.0, task.start, None)]
+    rows += [(f"via {k}", v.t, v.q, v.position) for k, v in enumerate(task.vias, 1)]
+    rows += [("goal", task.duration, task.goal, None)]
+    print(f"{'point':<7} {'t [s]':>6}  {'ee x, y, z [mm] (world)':<28} q [rad]")
+    for label, t, q, landmark in rows:
+        p = r.position(task.full_q(q)) * 1e3
+        xyz = ", ".join(f"{x:8.2f}" for x in p)
+        qs = " ".join(f"{round(x, 6) + 0.0:+.6f}" for x in q)  # no "-0.000000" for -1e-17
+        print(f"{label:<7} {t:6.2f}  {xyz:<28} {qs}")
+        if landmark is not None and np.linalg.norm(p / 1e3 - landmark) > 1e-6:
+            # Should not happen (IK reaches 1e-9 m); say so rather than print a silent mismatch.
+            print(f"        (landmark {', '.join(f'{x * 1e3:.2f}' for x in landmark)} mm)")

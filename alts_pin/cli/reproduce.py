@@ -1,0 +1,98 @@
+"""`alts-pin reproduce`: the paper's sweeps, tables and figures (parallel, resumable)."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+from ..core.config import Config
+from ..paper.presets import PAPER_ROBOTS
+from ..planner import METHODS
+from .common import UsageError, planner_options
+
+
+def add_parser(sub: argparse._SubParsersAction) -> None:
+    rp = sub.add_parser(
+        "reproduce",
+        help="the paper's experiments: sweeps, tables and figures (parallel, resumable)",
+        description=(
+            "Run the paper's Sec. V sweeps for one robot: every via time × seed × method (× Γ), "
+            "in parallel, each finished run appended to DIR/runs.jsonl; after an interruption "
+            "the same command computes only the missing runs. Writes DIR/table.md, "
+            "DIR/table.csv and the figures (PNG). See docs/reproduction.md."
+        ),
+    )
+    rp.add_argument("--robot", required=True, choices=PAPER_ROBOTS)
+    rp.add_argument("--task", choices=("one-via", "two-via"), default="one-via")
+    rp.add_argument(
+        "--via-times",
+        metavar="START:STOP:STEP|LIST",
+        help="via times in s (default 1.25:1.95:0.05; two-via: 1.15,1.60)",
+    )
+    rp.add_argument("--seeds", type=int, metavar="N", help="seeds 0..N-1 per setting (default 30)")
+    rp.add_argument(
+        "--methods", metavar="LIST", help=f"comma-separated (default {','.join(METHODS)})"
+    )
+    rp.add_argument(
+        "--basis-counts", metavar="LIST", help="sweep Γ, the kernels per joint, e.g. 4,6,10,15"
+    )
+    rp.add_argument("--jobs", type=int, default=-1, help="parallel jobs (default -1: all cores)")
+    rp.add_argument("--out", metavar="DIR", help="output folder (default out/reproduce/ROBOT-TASK)")
+    rp.add_argument(
+        "--quick",
+        action="store_true",
+        help="reduced grid: 3 via times, 3 seeds (two-via: 5), 400 updates (explicit flags win)",
+    )
+    rp.add_argument("--quiet", action="store_true", help="no progress bar")
+    rp.add_argument(
+        "--scheduler",
+        metavar="ADDRESS",
+        help="run on a Dask cluster through joblib's dask backend, e.g. tcp://host:8786",
+    )
+    rp.add_argument("--no-figures", action="store_true", help="tables only")
+    rp.add_argument("--updates", type=int, help=f"PI² updates (default {Config.updates})")
+    rp.add_argument(
+        "--set",
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        help="any other planner option for every run, e.g. --set noise=5",
+    )
+    rp.set_defaults(func=run, rollouts=None, basis=None, noise=None)
+
+
+def run(args: argparse.Namespace) -> int:
+    # joblib, tqdm and matplotlib only for this command
+    from ..paper.grid import SweepError, make_grid, parse_times
+    from ..paper.reproduce import reproduce
+    from ..paper.runs import RUNS_FILE
+    from ..paper.tables import headline
+
+    options = planner_options(args)  # make_grid refuses basis=: Γ is --basis-counts
+    times = parse_times(args.via_times) if args.via_times else None
+    methods = [m.strip() for m in args.methods.split(",") if m.strip()] if args.methods else None
+    counts = None
+    if args.basis_counts:
+        try:
+            counts = [int(x) for x in args.basis_counts.split(",") if x.strip()]
+        except ValueError:
+            raise UsageError(
+                f"--basis-counts: expected whole numbers like 4,6,10, got {args.basis_counts!r}"
+            ) from None
+    grid = make_grid(
+        args.robot, args.task, times, args.seeds, methods, counts, options, quick=args.quick
+    )
+    out = Path(args.out or f"out/reproduce/{args.robot}-{args.task}")
+    try:
+        _, summary, figs = reproduce(
+            grid, out, args.jobs, args.quiet, args.scheduler, figures=not args.no_figures
+        )
+    except KeyboardInterrupt:
+        raise SweepError(
+            f"interrupted; the finished runs are in {out / RUNS_FILE}: run the same command "
+            "again to resume"
+        ) from None
+    print("\n".join(headline(summary)))
+    for path in (out / "table.md", out / "table.csv", *figs):
+        print(f"wrote {path}")
+    return 0

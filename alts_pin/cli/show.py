@@ -1,0 +1,32 @@
+"""`alts-pin show`: replay a saved result (summary, --html, --view)."""
+
+from __future__ import annotations
+
+import argparse
+
+from ..result import Result
+from .common import add_package_dir, add_view_options, print_result, view
+
+
+def add_parser(sub: argparse._SubParsersAction) -> None:
+    sh = sub.add_parser(
+        "show",
+        help="replay a saved result (from plan --json): summary, --html, --view",
+        description="Replay a result written by `alts-pin plan --json`.",
+    )
+    sh.add_argument("result", metavar="RESULT.json", help="a result written by plan --json")
+    add_package_dir(sh)
+    add_view_options(sh)
+    sh.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    result = Result.from_json(args.result)
+    print_result(result)
+    if not (args.html or args.view):
+        print("(add --html PATH to write an animation, or --view for a live viewer)")
+        return 0
+    from .. import viz  # the viewer is an optional face: import it only when asked for
+
+    robot = viz.robot_of(result, package_dirs=args.package_dir)
+    return view(result, args, robot)

@@ -1,0 +1,233 @@
+"""The settings of the paper's sweeps: one `Run`, a `Grid` of runs, and `make_grid`.
+
+A run is a pure function of its settings (robot, task, method, via times, seed, Γ, options), so
+its key in runs.jsonl is those settings as canonical JSON, every option included.
+"""
+
+from __future__ import annotations
+
+import functools
+import hashlib
+import json
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+from ..core.config import Config
+from ..errors import AltsPinError
+from ..planner import METHODS
+from .presets import PAPER_ROBOTS, preset_task
+
+__all__ = [
+    "PAPER_VIA_TIMES",
+    "PASS_TOL",
+    "TASKS",
+    "TWO_VIA_TIMES",
+    "Grid",
+    "Run",
+    "SweepError",
+    "make_grid",
+    "parse_times",
+]
+
+#: A via point counts as passed when every planned joint is within this of it (rad), issue 4.
+PASS_TOL = 5e-3
+
+TASKS = ("one-via", "two-via")
+PAPER_VIA_TIMES = tuple(round(1.25 + 0.05 * k, 2) for k in range(15))  # 1.25 … 1.95 s
+TWO_VIA_TIMES = (1.15, 1.60)
+
+# --quick: few via times and seeds and a smaller update budget, so that each robot's one-via
+# reproduction takes well under 2 minutes on a 2-core machine (docs/reproduction.md).
+# 400 of the default 500 updates: at 300, LWR-PI² missed the UR5 landmark in 6 of 9 runs.
+QUICK_VIA_TIMES = (1.25, 1.60, 1.95)
+QUICK_SEEDS = {"one-via": 3, "two-via": 5}  # two-via has one row: more seeds for its pass rate
+QUICK_UPDATES = 400
+
+
+class SweepError(AltsPinError):
+    """A sweep that cannot run: bad grid, unreachable scheduler, missing dask."""
+
+
+@dataclass(frozen=True)
+class Run:
+    """The settings of one run: everything its result depends on."""
+
+    robot: str
+    task: str  # "one-via" or "two-via"
+    method: str
+    via: tuple[float, ...]  # via time(s), s
+    seed: int
+    basis: int  # Γ, kernels per joint
+    options: tuple[tuple[str, object], ...] = ()  # every other Config option, sorted by name
+
+    def settings(self) -> dict:
+        return {
+            "robot": self.robot,
+            "task": self.task,
+            "method": self.method,
+            "via": list(self.via),
+            "seed": self.seed,
+            "basis": self.basis,
+            "options": dict(self.options),
+        }
+
+    @classmethod
+    def from_settings(cls, s: dict) -> Run:
+        """The run of a runs.jsonl record's `settings`."""
+        opts = tuple(sorted(s["options"].items()))
+        return cls(s["robot"], s["task"], s["method"], tuple(s["via"]), s["seed"], s["basis"], opts)
+
+    @functools.cached_property
+    def key(self) -> str:
+        """The identity of a run in runs.jsonl: its settings as canonical JSON."""
+        return json.dumps(self.settings(), sort_keys=True, separators=(",", ":"))
+
+    @property
+    def slug(self) -> str:
+        """A file name for this run's full result."""
+        digest = hashlib.sha1(self.key.encode()).hexdigest()[:10]
+        via = "-".join(f"{t:.2f}" for t in self.via)
+        return f"{self.robot}_{self.task}_{self.method}_v{via}_g{self.basis}_s{self.seed}_{digest}"
+
+
+@dataclass(frozen=True)
+class Grid:
+    """A sweep: every combination of via case × Γ × seed × method for one robot and task."""
+
+    robot: str
+    task: str
+    cases: tuple[tuple[float, ...], ...]  # via times of each row
+    seeds: tuple[int, ...]
+    methods: tuple[str, ...]
+    basis_counts: tuple[int, ...]
+    options: tuple[tuple[str, object], ...] = ()
+    quick: bool = False
+
+    def runs(self) -> list[Run]:
+        """All runs, methods innermost so that a partial sweep covers every method."""
+        return [
+            Run(self.robot, self.task, m, case, seed, g, self.options)
+            for case in self.cases
+            for g in self.basis_counts
+            for seed in self.seeds
+            for m in self.methods
+        ]
+
+    def rows(self) -> list[tuple[tuple[float, ...], int]]:
+        """The table's rows: (via times, Γ)."""
+        return [(case, g) for case in self.cases for g in self.basis_counts]
+
+    @property
+    def config(self) -> Config:
+        return Config.from_options(**dict(self.options))
+
+    def representatives(self) -> list[Run]:
+        """The runs whose full results the trajectory and basis figures draw: one per method.
+
+        The via case nearest 1.5 s, the smallest Γ (where a fixed basis is coarsest) and the
+        first seed.
+        """
+        case = min(self.cases, key=lambda c: (abs(c[0] - 1.5), c))
+        g = min(self.basis_counts)
+        return [
+            Run(self.robot, self.task, m, case, self.seeds[0], g, self.options)
+            for m in self.methods
+        ]
+
+
+def parse_times(text: str) -> tuple[float, ...]:
+    """Via times from 'START:STOP:STEP' (STOP included) or a comma-separated list, in s."""
+    text = text.strip()
+    try:
+        if ":" in text:
+            parts = [float(x) for x in text.split(":")]
+            if len(parts) != 3 or parts[2] <= 0 or parts[1] < parts[0]:
+                raise ValueError
+            n = math.floor((parts[1] - parts[0]) / parts[2] + 1e-9)
+            times = [parts[0] + k * parts[2] for k in range(n + 1)]
+        else:
+            times = [float(x) for x in text.split(",") if x.strip()]
+    except ValueError:
+        raise SweepError(
+            f"via times: expected START:STOP:STEP (e.g. 1.25:1.95:0.05) or a list like "
+            f"1.25,1.5, got {text!r}"
+        ) from None
+    if not times or not all(math.isfinite(t) for t in times):
+        raise SweepError(f"via times: no finite time in {text!r}")
+    # round to the microsecond: 1.25 + 3 × 0.05 must be the same key as 1.40
+    return tuple(sorted({round(t, 6) for t in times}))
+
+
+def make_grid(
+    robot: str,
+    task: str = "one-via",
+    via_times: Sequence[float] | None = None,
+    seeds: int | None = None,
+    methods: Sequence[str] | None = None,
+    basis_counts: Sequence[int] | None = None,
+    options: dict | None = None,
+    quick: bool = False,
+) -> Grid:
+    """The grid of a reproduction; None means the paper's setting (or the quick one)."""
+    robot = robot.lower()
+    if robot not in PAPER_ROBOTS:
+        raise SweepError(
+            f"reproduce knows the paper's robots {', '.join(PAPER_ROBOTS)}, not {robot!r}"
+        )
+    if task not in TASKS:
+        raise SweepError(f"task must be one of {', '.join(TASKS)}, got {task!r}")
+    if task == "two-via" and robot == "ur5":
+        raise SweepError("the paper has no two-via task for ur5: use --task one-via")
+    methods = _methods(methods)
+    options = dict(options or {})
+    if "basis" in options:
+        raise SweepError("give the number of kernels with basis_counts (--basis-counts)")
+    if quick and "updates" not in options:
+        options["updates"] = QUICK_UPDATES
+    config = Config.from_options(**options)  # validates every option here, not in a worker
+    if seeds is None:
+        seeds = QUICK_SEEDS[task] if quick else 30
+    if seeds < 1:
+        raise SweepError(f"seeds must be >= 1, got {seeds}")
+    if basis_counts is None:
+        counts: tuple[int, ...] = (config.basis,)
+    else:
+        counts = tuple(sorted({int(g) for g in basis_counts}))
+        if not counts or min(counts) < 1:
+            raise SweepError(f"basis counts must be whole numbers >= 1, got {basis_counts}")
+    cases = _cases(task, via_times, quick)
+    for case in cases:  # a bad time fails here with the task's own message
+        preset_task(robot, task, case)
+    # every option in the key, defaults included: after a change of a default, runs.jsonl's old
+    # lines no longer match and are recomputed instead of silently reused
+    opts = tuple(
+        sorted((k, Config.canonical(k, v)) for k, v in config.to_dict().items() if k != "basis")
+    )
+    return Grid(robot, task, cases, tuple(range(seeds)), methods, counts, opts, quick)
+
+
+def _methods(methods: Sequence[str] | None) -> tuple[str, ...]:
+    """The methods asked for (default: all of METHODS), each known and named once."""
+    methods = tuple(methods) if methods else tuple(METHODS)
+    unknown = [m for m in methods if m not in METHODS]
+    if unknown or len(set(methods)) != len(methods):
+        raise SweepError(
+            f"methods: unknown or repeated {', '.join(unknown) or 'method'}; known: "
+            f"{', '.join(METHODS)}"
+        )
+    return methods
+
+
+def _cases(
+    task: str, via_times: Sequence[float] | None, quick: bool
+) -> tuple[tuple[float, ...], ...]:
+    """The via times of each row: one time per row (one-via), or the one pair (two-via)."""
+    if task == "two-via":
+        times = tuple(via_times) if via_times is not None else TWO_VIA_TIMES
+        if len(times) != 2:
+            raise SweepError(f"a two-via task takes two via times, got {len(times)}")
+        return (tuple(sorted(times)),)
+    if via_times is None:
+        via_times = QUICK_VIA_TIMES if quick else PAPER_VIA_TIMES
+    return tuple((float(t),) for t in via_times)

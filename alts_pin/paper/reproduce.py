@@ -1,0 +1,54 @@
+"""`reproduce`: one grid end to end — sweep (resuming), tables, figures, timing.json.
+
+Files in the output folder: runs.jsonl (one line per run), table.md, table.csv, the figures
+(*.png), results/*.json (full results of the few runs the trajectory figures draw) and
+timing.json (wall times; the only file that differs between two sweeps of the same grid).
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import time
+from pathlib import Path
+
+from .grid import Grid
+from .runs import RUNS_FILE, load_runs, write_atomic
+from .sweep import SweepStats, sweep
+from .tables import Summary, write_tables
+
+__all__ = ["reproduce"]
+
+
+def reproduce(
+    grid: Grid,
+    out: str | os.PathLike,
+    jobs: int = -1,
+    quiet: bool = False,
+    scheduler: str | None = None,
+    figures: bool = True,
+    log=print,
+) -> tuple[SweepStats, Summary, list[Path]]:
+    """Sweep (resuming), then tables and figures from runs.jsonl, then timing.json."""
+    out = Path(out)
+    t0 = time.perf_counter()
+    stats = sweep(grid, out, jobs, quiet, scheduler, log)
+    records = load_runs(out / RUNS_FILE)  # the tables come from the file, nothing else
+    summary = write_tables(grid, out, records)
+    figs = []
+    if figures:
+        from .figures import write_figures  # matplotlib only here, never in a worker
+
+        figs = write_figures(grid, out, summary)
+    in_grid = [records[r.key] for r in grid.runs() if r.key in records]
+    timing = {
+        "runs": len(in_grid),
+        "computed_now": stats.computed,
+        "sweep_s": round(stats.elapsed_s, 3),
+        "total_s": round(time.perf_counter() - t0, 3),
+        "sum_of_run_s": round(sum(r["wall_s"] for r in in_grid), 3),
+        "jobs": jobs,
+        "cpus": os.cpu_count(),
+    }
+    write_atomic(out / "timing.json", json.dumps(timing, indent=1) + "\n")
+    return stats, summary, figs

@@ -1,0 +1,364 @@
+"""The tables of a grid (table.md, table.csv), computed from runs.jsonl's records alone.
+
+Every cell sums its runs in seed order and the reference columns are recomputed from the task
+single-threaded, so an interrupted and resumed sweep writes the same tables, bit for bit, as an
+uninterrupted one, whatever the number of jobs.
+"""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Iterable
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+from threadpoolctl import threadpool_limits
+
+from ..planner import METHODS, make_dmp
+from . import reference as ref_mod
+from .grid import PASS_TOL, Grid
+from .presets import preset_task
+from .runs import RUNS_FILE, load_runs, write_atomic
+
+__all__ = [
+    "Cell",
+    "Summary",
+    "headline",
+    "summarize",
+    "table_csv",
+    "table_markdown",
+    "write_tables",
+]
+
+
+@dataclass
+class Cell:
+    """One method on one row: final and trajectory-only costs over seeds, via errors."""
+
+    n: int
+    cost_mean: float
+    cost_std: float
+    traj_mean: float
+    traj_std: float
+    via_err_median: float
+    passed: int
+    terms: dict[str, float]  # mean of each term of eq. (31)
+
+
+@dataclass
+class Summary:
+    """The numbers of table.md / table.csv, computed from the records alone."""
+
+    grid: Grid
+    rows: list[tuple[tuple[float, ...], int]]
+    cells: dict[tuple[int, str], Cell]  # (row index, method) -> cell
+    mean: dict[str, Cell]  # the Mean row: every run of the method pooled
+    reference: list[float]  # exact minimum-acceleration trajectory cost per row
+    soft_bound: list[float]  # unconstrained minimum of the trajectory terms per row
+    dmp_bound: list[float]  # minimum of eq. (31) without the basis term, any DMP, per row
+    missing: int
+
+
+def _cell(recs: list[dict]) -> Cell:
+    recs = sorted(recs, key=lambda r: r["settings"]["seed"])  # a fixed order: fixed sums
+    cost = np.array([r["cost"]["total"] for r in recs])
+    traj = np.array([r["trajectory_cost"] for r in recs])
+    err = np.array([r["via_error_rad"] for r in recs])
+    terms = {
+        k: float(np.mean([r["cost"]["terms"][k] for r in recs])) for k in recs[0]["cost"]["terms"]
+    }
+    return Cell(
+        len(recs),
+        float(cost.mean()),
+        float(cost.std(ddof=1)) if len(recs) > 1 else 0.0,
+        float(traj.mean()),
+        float(traj.std(ddof=1)) if len(recs) > 1 else 0.0,
+        float(np.median(err)),
+        int((err <= PASS_TOL).sum()),
+        terms,
+    )
+
+
+def summarize(grid: Grid, records: dict[str, dict]) -> Summary:
+    """Aggregate the grid's runs found in `records` (runs outside the grid are ignored)."""
+    rows = grid.rows()
+    index = {row: i for i, row in enumerate(rows)}
+    groups: dict[tuple[int, str], list[dict]] = {}
+    missing = 0
+    for run in grid.runs():
+        rec = records.get(run.key)
+        if rec is None:
+            missing += 1
+            continue
+        groups.setdefault((index[(run.via, run.basis)], run.method), []).append(rec)
+    cells = {k: _cell(v) for k, v in groups.items()}
+    mean = {}
+    for m in grid.methods:
+        pooled = [r for (i, mm), v in sorted(groups.items()) if mm == m for r in v]
+        if pooled:
+            mean[m] = _cell(pooled)
+    refs, soft, bound = [], [], []
+    config = grid.config
+    # one BLAS thread: the same bits in every process, whatever its thread settings
+    with threadpool_limits(1):
+        for case, _ in rows:
+            task = preset_task(grid.robot, grid.task, case)
+            refs.append(ref_mod.for_task(task).cost)
+            soft.append(ref_mod.soft_for_task(task).cost)
+            dmp = make_dmp("ilwr", task, config)  # the transformation system every method uses
+            bound.append(ref_mod.soft_for_task(task, forcing=dmp).cost)
+    return Summary(grid, rows, cells, mean, refs, soft, bound, missing)
+
+
+# ---- table.md --------------------------------------------------------------------------------
+def _label(method: str) -> str:
+    return METHODS[method].label
+
+
+def _row_label(grid: Grid, row: tuple[tuple[float, ...], int]) -> str:
+    case, g = row
+    times = " & ".join(f"{t:.2f}" for t in case)
+    return f"{times}, Γ = {g}" if len(grid.basis_counts) > 1 else times
+
+
+def _pm(mean: float, std: float) -> str:
+    return f"{mean:.2e} ± {std:.1e}"
+
+
+def _md_table(header: list[str], rows: list[list[str]]) -> list[str]:
+    lines = ["| " + " | ".join(header) + " |", "|" + "|".join("---" for _ in header) + "|"]
+    return lines + ["| " + " | ".join(r) + " |" for r in rows]
+
+
+def _head(g: Grid) -> str:
+    return "via times [s]" if g.task == "two-via" else "via time [s]"
+
+
+def table_markdown(s: Summary) -> str:
+    """table.md: Tables I–III's layout, the trajectory-only table, pass rates and cost shares."""
+    g = s.grid
+    cfg = g.config
+    n_seeds = len(g.seeds)
+    gammas = ", ".join(str(x) for x in g.basis_counts)
+    lines = [
+        f"# {g.robot}, {g.task}: final cost of eq. (31) when the algorithm stops",
+        "",
+        f"Mean ± standard deviation over {n_seeds} seeds (0…{n_seeds - 1}) of each run's final "
+        f"(noiseless) policy; {cfg.updates} updates × {cfg.rollouts} rollouts; Γ = {gammas} "
+        f"kernels per joint. {'QUICK grid (reduced). ' if g.quick else ''}"
+        f"Computed from runs.jsonl ({len(g.runs()) - s.missing} of {len(g.runs())} runs).",
+        "",
+    ]
+    lines += _final_cost_section(s)
+    lines += _trajectory_section(s)
+    lines += _optimum_section(s)
+    lines += _via_section(s)
+    lines += _terms_section(s)
+    return "\n".join(lines) + "\n"
+
+
+def _final_cost_section(s: Summary) -> list[str]:
+    """Tables I–III: final cost per row and method (two-via: and seeds passing both vias)."""
+    g = s.grid
+    methods = list(g.methods)
+    two = g.task == "two-via"
+    header = [_head(g)] + [_label(m) for m in methods]
+    if two:
+        header += [f"passed, {_label(m)}" for m in methods]
+    body = []
+    for i, row in enumerate(s.rows):
+        line = [_row_label(g, row)]
+        line += [_fmt_cell(s.cells.get((i, m)), "cost") for m in methods]
+        if two:
+            line += [_fmt_pass(s.cells.get((i, m))) for m in methods]
+        body.append(line)
+    mean_line = ["**Mean**"] + [_fmt_cell(s.mean.get(m), "cost") for m in methods]
+    if two:
+        mean_line += [_fmt_pass(s.mean.get(m)) for m in methods]
+    body.append(mean_line)
+    lines = _md_table(header, body)
+    # relative to the method that learns its basis: ALTS, the paper's method
+    learner = next((m for m in methods if METHODS[m].learns_basis and m in s.mean), None)
+    if learner is not None:
+        base = s.mean[learner].cost_mean
+        ratios = ", ".join(
+            f"{_label(m)} {s.mean[m].cost_mean / base:.3f}" for m in methods if m in s.mean
+        )
+        lines += ["", f"Mean row relative to ALTS: {ratios}."]
+    return lines
+
+
+def _trajectory_section(s: Summary) -> list[str]:
+    # `alts_pin.reference` (here and below) is now alts_pin.paper.reference; the text is left as
+    # the published tables print it, so that the tables stay byte-identical
+    lines = [
+        "",
+        "## Trajectory-only cost: acceleration + via + terminal terms of eq. (31)",
+        "",
+        "The same runs without the forcing and basis terms, beside the exact minimum-acceleration "
+        "trajectory that meets every via and the goal exactly at rest on the same grid "
+        "(`alts_pin.reference`), and the unconstrained minimum of these three terms (a lower bound "
+        "for any trajectory from rest).",
+        "",
+    ]
+    extra = ["reference (exact)", "lower bound"]
+    fixed = [lambda i: f"{s.reference[i]:.3e}", lambda i: f"{s.soft_bound[i]:.3e}"]
+    mean = [f"{np.mean(s.reference):.3e}", f"{np.mean(s.soft_bound):.3e}"]
+    return lines + _method_table(s, extra, fixed, mean, lambda c, i: _fmt_cell(c, "traj"))
+
+
+def _optimum_section(s: Summary) -> list[str]:
+    lines = [
+        "",
+        "## Distance to the optimum of eq. (31)",
+        "",
+        "Each method's mean of eq. (31) without its (tiny) basis term, as a multiple of the "
+        "minimum of the same four terms over every trajectory of the transformation system "
+        "(the forcing is then the one that makes the DMP follow the trajectory; "
+        "`alts_pin.reference.soft_optimum` with `forcing`): a lower bound no DMP can beat.",
+        "",
+    ]
+    mean_bound = float(np.mean(s.dmp_bound))
+
+    def ratio(c: Cell | None, i: int | None) -> str:
+        return _fmt_ratio(c, mean_bound if i is None else s.dmp_bound[i])
+
+    fixed = [lambda i: f"{s.dmp_bound[i]:.3e}"]
+    return lines + _method_table(s, ["bound"], fixed, [f"{mean_bound:.3e}"], ratio)
+
+
+def _via_section(s: Summary) -> list[str]:
+    lines = [
+        "",
+        f"## Via points: seeds passing every via (max joint error ≤ {PASS_TOL:g} rad), "
+        "and the median max joint error",
+        "",
+    ]
+    passes = lambda c, i: _fmt_pass(c, True)  # noqa: E731
+    return lines + _method_table(s, [], [], [], passes, mean_label="**All**")
+
+
+def _method_table(s: Summary, extra, fixed, mean, fmt, mean_label: str = "**Mean**") -> list[str]:
+    """A table with a row per grid row and a mean row: the row label, `extra` columns (`fixed`
+    gives row i's, `mean` the mean row's), then one column per method, `fmt(cell, i)` (i None
+    on the mean row)."""
+    g = s.grid
+    header = [_head(g), *extra] + [_label(m) for m in g.methods]
+    body = [
+        [_row_label(g, row), *(f(i) for f in fixed)]
+        + [fmt(s.cells.get((i, m)), i) for m in g.methods]
+        for i, row in enumerate(s.rows)
+    ]
+    body.append([mean_label, *mean] + [fmt(s.mean.get(m), None) for m in g.methods])
+    return _md_table(header, body)
+
+
+def _terms_section(s: Summary) -> list[str]:
+    lines = [
+        "",
+        "## Where the final cost comes from: mean of each term of eq. (31) over all runs",
+        "",
+    ]
+    terms = list(next(iter(s.mean.values())).terms) if s.mean else []
+    header = ["method", *terms, "forcing share"]
+    body = []
+    for m in s.grid.methods:
+        c = s.mean.get(m)
+        if c is None:
+            continue
+        total = sum(c.terms.values())
+        body.append(
+            [_label(m), *(f"{c.terms[k]:.3e}" for k in terms), f"{c.terms['forcing'] / total:.0%}"]
+        )
+    return lines + _md_table(header, body)
+
+
+def _fmt_cell(c: Cell | None, what: str) -> str:
+    if c is None:
+        return "—"
+    text = _pm(c.cost_mean, c.cost_std) if what == "cost" else _pm(c.traj_mean, c.traj_std)
+    return text
+
+
+def _fmt_ratio(c: Cell | None, bound: float) -> str:
+    return "—" if c is None else f"{(c.cost_mean - c.terms['basis']) / bound:.2f}×"
+
+
+def _fmt_pass(c: Cell | None, median: bool = False) -> str:
+    if c is None:
+        return "—"
+    text = f"{c.passed}/{c.n}"
+    return f"{text} ({c.via_err_median:.1e})" if median else text
+
+
+# ---- table.csv, files, terminal ----------------------------------------------------------------
+def table_csv(s: Summary) -> str:
+    """table.csv: one line per row and the Mean row; floats written exactly (repr)."""
+    g = s.grid
+    cols = ["row", "via", "basis", "reference", "lower_bound", "dmp_bound"]
+    for m in g.methods:
+        cols += [
+            f"{m}_n",
+            f"{m}_cost_mean",
+            f"{m}_cost_std",
+            f"{m}_traj_mean",
+            f"{m}_traj_std",
+            f"{m}_via_err_median",
+            f"{m}_pass_rate",
+        ]
+    lines = [",".join(cols)]
+
+    def fields(c: Cell | None) -> list[str]:
+        if c is None:
+            return ["0"] + [""] * 6
+        vals = (c.cost_mean, c.cost_std, c.traj_mean, c.traj_std, c.via_err_median, c.passed / c.n)
+        return [str(c.n)] + [repr(v) for v in vals]
+
+    for i, (case, gam) in enumerate(s.rows):
+        line = [
+            str(i),
+            " ".join(f"{t:g}" for t in case),
+            str(gam),
+            repr(s.reference[i]),
+            repr(s.soft_bound[i]),
+            repr(s.dmp_bound[i]),
+        ]
+        for m in g.methods:
+            line += fields(s.cells.get((i, m)))
+        lines.append(",".join(line))
+    line = ["mean", "", ""]
+    line += [repr(float(np.mean(x))) for x in (s.reference, s.soft_bound, s.dmp_bound)]
+    for m in g.methods:
+        line += fields(s.mean.get(m))
+    lines.append(",".join(line))
+    return "\n".join(lines) + "\n"
+
+
+def write_tables(
+    grid: Grid, out: str | os.PathLike, records: dict[str, dict] | None = None
+) -> Summary:
+    """table.md and table.csv from `out`/runs.jsonl (or the records given)."""
+    out = Path(out)
+    if records is None:
+        records = load_runs(out / RUNS_FILE)
+    s = summarize(grid, records)
+    write_atomic(out / "table.md", table_markdown(s))
+    write_atomic(out / "table.csv", table_csv(s))
+    return s
+
+
+def headline(summary: Summary) -> Iterable[str]:
+    """Lines for the terminal: the Mean row per method, with pass rates."""
+    for m in summary.grid.methods:
+        c = summary.mean.get(m)
+        if c is None:
+            continue
+        yield (
+            f"  {m:<17} mean cost {c.cost_mean:.3e} ± {c.cost_std:.1e}   trajectory-only "
+            f"{c.traj_mean:.3e}   vias passed {c.passed}/{c.n}"
+        )
+    ref = float(np.mean(summary.reference))
+    yield f"  {'reference':<17} trajectory-only {ref:.3e} (exact minimum acceleration)"
+    bound = float(np.mean(summary.dmp_bound))
+    yield f"  {'bound':<17} mean cost {bound:.3e} (eq. 31 without basis term, any DMP)"

@@ -1,0 +1,108 @@
+"""The robot to draw: the result's robot (`robot_of`) and its visual geometry.
+
+A URDF's `package://NAME/...` meshes that the robot's package folders miss are also looked for
+above the URDF file; a URDF without any visual geometry is drawn as a stick figure.
+"""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Sequence
+from pathlib import Path
+
+import numpy as np
+import pinocchio as pin
+
+from ..errors import RobotError
+from ..result import Result
+from ..robot import Robot, c_stderr_captured
+from ..urdf import KNOWN_ROBOTS, load_robot
+
+
+def robot_of(result: Result, package_dirs: Sequence[str | os.PathLike[str]] | None = None) -> Robot:
+    """Load the robot a result was planned on: its URDF file if present, else its known name."""
+    if result.urdf and Path(result.urdf).is_file():
+        return load_robot(Path(result.urdf), frame=result.frame, package_dirs=package_dirs)
+    if result.robot in KNOWN_ROBOTS:
+        # A result written on another machine: the same robot from this machine's files.
+        robot = load_robot(result.robot, frame=result.frame, package_dirs=package_dirs)
+        if set(result.joint_names) <= set(robot.joint_names):
+            return robot
+    where = f"its URDF {result.urdf} is missing" if result.urdf else "it names no URDF file"
+    raise RobotError(
+        f"cannot load the robot {result.robot!r} of this result: {where}; "
+        "pass robot=load_robot(...)"
+    )
+
+
+def visual_model(robot: Robot) -> pin.GeometryModel:
+    """The robot's visual geometry; a stick figure when its URDF has none.
+
+    `package://NAME/...` meshes that `robot.package_dirs` miss are also looked for above the
+    URDF file: in the parent of its ancestor folder named NAME (where such packages live).
+    """
+    try:
+        geom = robot.visual_model
+    except RobotError as first:
+        extra = _guess_package_dirs(robot.urdf_path)
+        if not extra:
+            raise _with_hint(first) from None
+        try:
+            # urdfdom prints parse messages on the C-level stderr; the error we raise says
+            # what failed.
+            with c_stderr_captured():
+                geom = pin.buildGeomFromUrdf(
+                    robot.model,
+                    str(robot.urdf_path),
+                    pin.GeometryType.VISUAL,
+                    package_dirs=[*robot.package_dirs, *extra],
+                )
+        except (ValueError, RuntimeError, OSError):
+            raise _with_hint(first) from None
+    if len(geom.geometryObjects) == 0:
+        geom = _stick_figure(robot.model)
+    return geom
+
+
+def _with_hint(exc: RobotError) -> RobotError:
+    return RobotError(
+        f"{exc}; give the folder that package:// URIs resolve against "
+        "(--package-dir DIR, or load_robot(..., package_dirs=[DIR]))"
+    )
+
+
+def _guess_package_dirs(urdf: Path | None) -> list[str]:
+    if urdf is None or not Path(urdf).is_file():
+        return []
+    text = Path(urdf).read_text(encoding="utf-8", errors="replace")
+    names = {m.split("/", 1)[0] for m in text.split("package://")[1:] if m}
+    found = []
+    for parent in Path(urdf).resolve().parents:
+        if parent.name in names and parent.parent not in found:
+            found.append(str(parent.parent))
+    return found
+
+
+def _stick_figure(model: pin.Model) -> pin.GeometryModel:
+    """Spheres at the joints and cylinders along the links, for a URDF without visuals."""
+    import coal
+
+    geom = pin.GeometryModel()
+    lengths = [
+        np.linalg.norm(model.jointPlacements[j].translation) for j in range(1, model.njoints)
+    ]
+    r = max(0.01, 0.08 * float(np.median([x for x in lengths if x > 0] or [0.1])))
+    for j in range(1, model.njoints):
+        ball = pin.GeometryObject(f"joint_{j}", j, pin.SE3.Identity(), coal.Sphere(1.5 * r))
+        ball.meshColor = np.array([0.55, 0.55, 0.58, 1.0])
+        geom.addGeometryObject(ball)
+        parent, v = model.parents[j], np.array(model.jointPlacements[j].translation)
+        length = float(np.linalg.norm(v))
+        if length < 1e-6:
+            continue
+        # A cylinder along z in the parent joint's frame, turned onto the link vector.
+        R = pin.Quaternion.FromTwoVectors(np.array([0.0, 0.0, 1.0]), v / length).matrix()
+        link = pin.GeometryObject(f"link_{j}", parent, pin.SE3(R, v / 2), coal.Cylinder(r, length))
+        link.meshColor = np.array([0.20, 0.40, 0.80, 1.0])
+        geom.addGeometryObject(link)
+    return geom

@@ -1,0 +1,105 @@
+"""The standalone HTML page of a scene: opens from disk, offline, with no server.
+
+It is meshcat's static page (its JavaScript inlined) with the commands decoded synchronously,
+then a short script that frames the camera and reads two optional URL fragment parameters:
+`#t=2.5` pauses the animation at 2.5 s, `hide=robot,path` hides parts of the scene (robot,
+markers, path, grid, axes).
+"""
+
+from __future__ import annotations
+
+import base64
+import html
+import json
+import math
+from pathlib import Path
+from typing import TYPE_CHECKING
+
+import meshcat
+
+from ..errors import AltsPinError
+from .camera import three
+
+if TYPE_CHECKING:
+    from .scene import Scene
+
+_MAIN_JS = Path(meshcat.__file__).parent / "viewer" / "dist" / "main.min.js"
+
+_PAGE = """<!DOCTYPE html>
+<html>
+<head><meta charset="utf-8"><title>{title}</title>
+<style>
+body {{ margin: 0; }}
+#meshcat-pane {{ width: 100vw; height: 100vh; overflow: hidden; }}
+#alts-pin-caption {{ position: absolute; left: 8px; top: 6px; font: 13px sans-serif;
+  color: #222; background: rgba(255, 255, 255, 0.7); padding: 2px 6px; border-radius: 3px; }}
+</style></head>
+<body>
+<div id="meshcat-pane"></div>
+<div id="alts-pin-caption">{caption}</div>
+<script>
+{main_js}
+</script>
+<script>
+var viewer = new MeshCat.Viewer(document.getElementById("meshcat-pane"));
+(function () {{
+  // The scene, decoded synchronously (meshcat's own page fetches data: URLs asynchronously):
+  // every object exists before the camera and the animation time are set below.
+  var commands = {commands};
+  for (var i = 0; i < commands.length; i++) {{
+    var s = atob(commands[i]), bytes = new Uint8Array(s.length);
+    for (var j = 0; j < s.length; j++) bytes[j] = s.charCodeAt(j);
+    viewer.handle_command_bytearray(bytes);
+  }}
+  var cam = {camera};
+  viewer.controls.target.set(cam.target[0], cam.target[1], cam.target[2]);
+  viewer.camera.position.set(cam.position[0], cam.position[1], cam.position[2]);
+  viewer.controls.update();
+  var nodes = {nodes};
+  var opts = {{t: {time}, hide: {hide}}};
+  var query = (window.location.hash || "").replace(/^#/, "").split("&");
+  for (var k = 0; k < query.length; k++) {{
+    var kv = query[k].split("=");
+    if (kv[0] === "t" && kv.length > 1 && !isNaN(parseFloat(kv[1]))) opts.t = parseFloat(kv[1]);
+    if (kv[0] === "hide" && kv.length > 1) opts.hide = opts.hide.concat(kv[1].split(","));
+  }}
+  opts.hide.forEach(function (name) {{
+    if (nodes[name]) viewer.scene_tree.find(nodes[name]).set_property("visible", false);
+  }});
+  if (opts.t !== null) {{
+    viewer.animator.pause();
+    viewer.animator.seek(opts.t);
+    viewer.animator.display_progress(opts.t);
+  }}
+  viewer.set_dirty();
+}})();
+</script>
+</body>
+</html>
+"""
+
+
+def render(scene: Scene, time: float | None, hide: tuple[str, ...]) -> str:
+    """The page of `scene`, paused at `time` (s) unless None, with the parts `hide` hidden."""
+    r = scene.result
+    nodes = scene.parts
+    unknown = sorted(set(hide) - set(nodes))
+    if unknown:
+        raise AltsPinError(f"cannot hide {', '.join(unknown)}: choose from {', '.join(nodes)}")
+    if time is not None and not math.isfinite(float(time)):
+        raise AltsPinError(f"time must be a finite number of seconds, got {time}")
+    cam = scene.camera
+    vias = ", ".join(f"{v['t']:g} s" for v in r.vias) or "none"
+    caption = f"{r.robot} · {r.method} · via {vias} · {scene.duration:g} s"
+    return _PAGE.format(
+        title=html.escape(f"alts-pin: {r.robot} ({r.method}, seed {r.seed})"),
+        caption=html.escape(caption),
+        main_js=_MAIN_JS.read_text(encoding="utf-8"),
+        commands=json.dumps(
+            [base64.b64encode(c).decode("ascii") for c in scene._recorder.commands()]
+        ),
+        camera=json.dumps({"target": three(cam["target"]), "position": three(cam["position"])}),
+        nodes=json.dumps(nodes),
+        time="null" if time is None else repr(float(time)),
+        hide=json.dumps(list(hide)),
+    )

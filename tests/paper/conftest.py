@@ -1,0 +1,17 @@
+"""The uninterrupted reference sweep, computed once for every paper-wing test that compares."""
+
+from pathlib import Path
+
+import pytest
+from _sweep import quiet, small_grid
+
+from alts_pin.paper.reproduce import reproduce
+
+
+@pytest.fixture(scope="session")
+def reference_dir(tmp_path_factory) -> Path:
+    """The uninterrupted sweep, in one process."""
+    out = tmp_path_factory.mktemp("sweep_jobs1")
+    stats, _, _ = reproduce(small_grid(), out, jobs=1, quiet=True, figures=False, log=quiet)
+    assert stats.computed == stats.total == 32
+    return out

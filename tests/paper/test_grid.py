@@ -1,0 +1,44 @@
+"""What a sweep runs: via times from text, and a grid that checks its settings."""
+
+import json
+
+import pytest
+
+from alts_pin.errors import AltsPinError
+from alts_pin.paper.grid import Run, SweepError, make_grid, parse_times
+
+
+def test_parse_times():
+    times = parse_times("1.25:1.95:0.05")
+    assert len(times) == 15 and times[0] == 1.25 and times[-1] == 1.95 and 1.4 in times
+    assert parse_times("1.5, 1.25") == (1.25, 1.5)
+    for bad in ("1.25:1.95", "a,b", "2:1:0.1", ""):
+        with pytest.raises(SweepError):
+            parse_times(bad)
+
+
+def test_grid_checks_its_settings():
+    with pytest.raises(SweepError, match="two-via"):
+        make_grid("ur5", task="two-via")
+    with pytest.raises(SweepError, match="unknown"):
+        make_grid("scara", methods=["alts", "pi2"])
+    with pytest.raises(AltsPinError, match="updates"):
+        make_grid("scara", options={"updates": 0})
+    with pytest.raises(AltsPinError, match="inside"):
+        make_grid("scara", via_times=(6.0,))
+    quick = make_grid("planar10", quick=True)
+    assert len(quick.runs()) == 3 * 3 * 4 and dict(quick.options)["updates"] == 400
+    # the key holds every option, defaults included, and 10 and 10.0 are one setting
+    plain = make_grid("scara", seeds=1).runs()[0]
+    assert make_grid("scara", seeds=1, options={"noise": 10}).runs()[0].key == plain.key
+    assert json.loads(plain.key)["options"]["noise"] == 10.0
+    assert make_grid("scara", seeds=1, options={"noise": 5}).runs()[0].key != plain.key
+    gam = make_grid("scara", task="two-via", seeds=2, basis_counts=[10, 4])
+    assert gam.cases == ((1.15, 1.6),) and gam.basis_counts == (4, 10)
+    assert {r.basis for r in gam.runs()} == {4, 10} and len(gam.runs()) == 2 * 2 * 4
+
+
+def test_a_run_is_its_settings():
+    run = make_grid("scara", task="two-via", seeds=1).runs()[0]
+    again = Run.from_settings(json.loads(run.key))
+    assert again == run and again.key == run.key and again.slug == run.slug

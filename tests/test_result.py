@@ -1,0 +1,103 @@
+"""Typed results: parts read by attribute and by key, JSON round trip, damaged files refused."""
+
+import json
+
+import numpy as np
+import pytest
+
+import alts_pin as ap
+from alts_pin.result import Cost, Errors, HistoryEntry, Result
+
+
+@pytest.fixture(scope="module")
+def result() -> Result:
+    return ap.plan(
+        ap.paper_task("scara", via=1.5), "alts", seed=0, updates=40, stall=1.0, patience=1
+    )
+
+
+def test_parts_are_typed_and_still_read_like_the_json(result):
+    assert isinstance(result.cost, Cost) and isinstance(result.errors, Errors)
+    assert all(isinstance(h, HistoryEntry) for h in result.history)
+    assert result.cost["total"] == result.cost.total and result.cost.total > 0
+    assert result.errors["vias"][0]["joint_rad"] == result.errors.vias[0].joint_rad
+    assert result.history[-1]["rollouts"] == result.rollouts == 10 + 39 * 5
+    assert result.bases, "stall=1, patience=1 must try a basis"
+    assert all(b["kept"] == b.kept for b in result.bases)
+    assert np.asarray(result.basis["centers"]).shape == (3, 10)
+    with pytest.raises(KeyError):
+        result.cost["nope"]
+
+
+def test_json_round_trip_keeps_every_value_and_the_layout(result, tmp_path):
+    path = result.to_json(tmp_path / "r.json")
+    raw = json.loads(path.read_text())
+    assert list(raw) == [
+        "robot", "frame", "joint_names", "method", "seed", "config", "dt", "duration", "t", "q",
+        "qd", "qdd", "start", "goal", "vias", "ee_path", "cost", "errors", "history", "basis",
+        "bases", "demo", "q_initial", "rollouts", "timing", "versions", "urdf", "warnings",
+    ]  # fmt: skip
+    assert list(raw["cost"]) == ["total", "terms", "initial"]
+    assert list(raw["history"][0]) == ["update", "cost", "rollouts", "basis_changed", "basis_event"]
+    assert list(raw["bases"][0]) == [
+        "update", "centers", "widths", "cost_before", "cost_after", "kept",
+    ]  # fmt: skip
+    back = Result.from_json(path)
+    assert back.cost == result.cost and back.errors == result.errors
+    assert back.history == result.history
+    np.testing.assert_array_equal(back.q, result.q)
+    np.testing.assert_array_equal(back.bases[0].widths, result.bases[0].widths)
+    assert back.to_dict() == raw
+
+
+def _damage(d: dict, where: str, value: object) -> dict:
+    *path, last = where.split(".")
+    node = d
+    for key in path:
+        node = node[int(key)] if isinstance(node, list) else node[key]
+    if value is KeyError:
+        del node[last]
+    elif isinstance(node, list):
+        node[int(last)] = value
+    else:
+        node[last] = value
+    return d
+
+
+@pytest.mark.parametrize(
+    ("where", "value", "message"),
+    [
+        ("timing", "x", "timing must be a dict"),
+        ("cost", KeyError, "the file lacks 'cost'"),
+        ("cost.terms", KeyError, "cost lacks 'terms'"),
+        ("cost.total", "12", "cost.total must be a number, got the text '12'"),
+        ("cost.total", float("nan"), "cost.total must be finite"),
+        ("errors.vias", KeyError, "errors lacks 'vias'"),
+        ("errors.vias.0.joint_rad", None, "errors.vias[0].joint_rad must be a number, got null"),
+        ("history.0.update", 1.5, "history[0].update must be a whole number"),
+        ("seed", True, "seed must be a whole number, got true/false"),
+        ("q", [[0.0, 0.0, 0.0]], "q must have shape"),
+        ("ee_path", [[0.0, 0.0]], "ee_path must have shape"),
+        ("basis.widths", [[1.0]], "basis.widths must have shape (3 × 10)"),
+        ("vias.0.q", [0.0, "a", 0.0], "vias[0].q must be an array of numbers"),
+    ],
+)
+def test_damaged_results_name_the_file_and_the_field(result, tmp_path, where, value, message):
+    d = json.loads(json.dumps(result.to_dict()))
+    path = tmp_path / "bad.json"
+    path.write_text(json.dumps(_damage(d, where, value)))
+    with pytest.raises(ap.ResultError) as err:
+        Result.from_json(path)
+    assert str(path) in str(err.value) and message in str(err.value), str(err.value)
+
+
+@pytest.mark.parametrize("text", ["", "[1, 2]", '{"robot": ', "\u00e9t\u00e9"])
+def test_garbage_is_our_error(tmp_path, text):
+    path = tmp_path / "g.json"
+    path.write_text(text)
+    with pytest.raises(ap.ResultError, match="not"):
+        Result.from_json(path)
+    with pytest.raises(ap.ResultError):
+        Result.from_dict([1, 2])
+    with pytest.raises(ap.ResultError, match="lacks 'robot'"):
+        Result.from_dict({})
