@@ -11,7 +11,10 @@ PACKAGE = Path(__file__).resolve().parents[1] / "alts_pin"
 FLOORS = {
     "errors": 0,
     "core": 1,
-    **dict.fromkeys(("robot", "urdf", "urdfgen", "tasks", "demo", "result", "planner"), 2),
+    **dict.fromkeys(
+        ("files", "robot", "urdf", "urdfgen", "tasks", "demo", "limits", "result", "export"), 2
+    ),
+    "planner": 2,
     **dict.fromkeys(("plots", "viz", "paper"), 3),
     **dict.fromkeys(("cli", "experiments", "__main__"), 4),
 }

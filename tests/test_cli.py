@@ -233,7 +233,7 @@ def test_plan_prints_a_summary_and_writes_json(tmp_path, capfd):
         (["--set", "anneel=0.1"], r"unknown option 'anneel'; did you mean 'anneal'"),
         (["--set", "anneal"], r"expected KEY=VALUE"),
         (["--set", "anneal=abc"], r"anneal: expected a number"),
-        (["--updates", "0"], r"updates must be > 0"),
+        (["--updates", "0"], r"updates must be in \[1, 100000\], got 0"),
         (["--method", "pi2"], r"invalid choice"),
         (["--demo", "/nonexistent.csv"], r"demonstration file .* not found"),
     ],

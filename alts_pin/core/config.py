@@ -1,7 +1,11 @@
 """Every hyper-parameter of a plan in one frozen, validated config; keys are the CLI options."""
 
 import difflib
+import math
+import numbers
 from dataclasses import Field, asdict, dataclass, fields
+
+import numpy as np
 
 from ..errors import ConfigError
 
@@ -35,38 +39,15 @@ class Config:
             v = getattr(self, f.name)
             if v is None:
                 continue
-            kind = _kind(f)
-            if kind is bool:
-                if not isinstance(v, bool):
-                    raise ConfigError(f"option {f.name} must be true or false, got {v!r}")
+            object.__setattr__(self, f.name, _value(f, v))
+        for name, (lo, hi) in _RANGES.items():
+            v = getattr(self, name)
+            if v is None:
                 continue
-            if isinstance(v, bool) or not isinstance(v, int | float):
-                raise ConfigError(f"option {f.name} must be a number, got {v!r}")
-            if kind is int and int(v) != v:
-                raise ConfigError(f"option {f.name} must be a whole number, got {v!r}")
-            if not v == v or v in (float("inf"), float("-inf")):
-                raise ConfigError(f"option {f.name} must be finite, got {v!r}")
-        positive = (
-            "updates",
-            "rollouts",
-            "basis",
-            "eliteness",
-            "elites",
-            "patience",
-            "alpha_x",
-            "alpha_h",
-            "width_floor",
-        )
-        for name in positive:
-            if getattr(self, name) <= 0:
-                raise ConfigError(f"option {name} must be > 0, got {getattr(self, name)!r}")
-        for name in ("noise", "stall", "ridge", "alternations", "reuse"):
-            if getattr(self, name) < 0:
-                raise ConfigError(f"option {name} must be >= 0, got {getattr(self, name)!r}")
-        if not 0 < self.anneal <= 1:
-            raise ConfigError(f"option anneal must be in (0, 1], got {self.anneal!r}")
-        if not 0.4762 <= self.rho <= 1:  # Sec. II: ϱ ∈ [0.4762, 1]
-            raise ConfigError(f"option rho must be in [0.4762, 1], got {self.rho!r}")
+            low_ok = v > lo[0] if lo[1] else v >= lo[0]
+            if not (low_ok and v <= hi):
+                left = "(" if lo[1] else "["
+                raise ConfigError(f"option {name} must be in {left}{lo[0]:g}, {hi:g}], got {v!r}")
         if self.reuse >= self.rollouts:
             raise ConfigError(
                 f"option reuse ({self.reuse}) must be smaller than rollouts ({self.rollouts})"
@@ -75,10 +56,6 @@ class Config:
             raise ConfigError(
                 f"option elites ({self.elites}) must not exceed rollouts ({self.rollouts})"
             )
-        for name in ("tau", "tau_x"):
-            v = getattr(self, name)
-            if v is not None and v <= 0:
-                raise ConfigError(f"option {name} must be > 0 seconds, got {v!r}")
 
     @classmethod
     def from_options(cls, **options) -> "Config":
@@ -118,6 +95,50 @@ class Config:
 
     def to_dict(self) -> dict:
         return asdict(self)
+
+
+# The range of every numeric option: ((low, low excluded), high). The lows are what the method
+# needs (a positive gain, ϱ ∈ [0.4762, 1] of Sec. II); the highs bound the work and memory asked
+# for (K rollouts × D joints × N steps are held at once) and refuse values whose arithmetic
+# overflows, with the option's name, instead of NaN joints later. docs/algorithm.md §Defaults.
+_RANGES: dict[str, tuple[tuple[float, bool], float]] = {
+    "updates": ((1, False), 100_000),
+    "rollouts": ((1, False), 1000),
+    "reuse": ((0, False), 999),
+    "basis": ((1, False), 100),
+    "noise": ((0, False), 1e6),
+    "anneal": ((0, True), 1),
+    "eliteness": ((0, True), 1e3),  # exp(−h_e) underflows past ~700: more means nothing
+    "elites": ((1, False), 1000),
+    "stall": ((0, False), 1),
+    "patience": ((1, False), 100_000),
+    "alternations": ((0, False), 1000),
+    "width_floor": ((0, True), 10),
+    "ridge": ((0, False), 1e3),
+    "alpha_x": ((0, True), 1e4),
+    "alpha_h": ((0, True), 1e4),
+    "rho": ((0.4762, False), 1),
+    "tau": ((0, True), 1e4),
+    "tau_x": ((0, True), 1e4),
+}
+
+
+def _value(f: Field, v: object) -> object:
+    """An option's value as a plain bool, int or float (numpy scalars accepted), or an error."""
+    kind = _kind(f)
+    if kind is bool:
+        if not isinstance(v, bool | np.bool_):
+            raise ConfigError(f"option {f.name} must be true or false, got {v!r}")
+        return bool(v)
+    if isinstance(v, bool | np.bool_) or not isinstance(v, numbers.Real):
+        raise ConfigError(f"option {f.name} must be a number, got {v!r}")
+    if not math.isfinite(v):
+        raise ConfigError(f"option {f.name} must be finite, got {v!r}")
+    if kind is int:
+        if int(v) != v:
+            raise ConfigError(f"option {f.name} must be a whole number, got {v!r}")
+        return int(v)
+    return float(v) if isinstance(v, np.generic) else v
 
 
 def _field(name: str) -> Field:

@@ -11,6 +11,8 @@ import json
 import os
 from pathlib import Path
 
+from ..files import write_text
+
 __all__ = ["RUNS_FILE", "append", "load_runs", "repair", "write_atomic"]
 
 RUNS_FILE = "runs.jsonl"
@@ -56,6 +58,4 @@ def append(fh, record: dict) -> None:
 
 def write_atomic(path: Path, text: str) -> None:
     """Write a text file through a temporary file and a rename: never a half-written file."""
-    tmp = path.with_name(f".{path.name}.tmp{os.getpid()}")
-    tmp.write_text(text, encoding="utf-8")
-    os.replace(tmp, path)
+    write_text(path, text)

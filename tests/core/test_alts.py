@@ -108,7 +108,7 @@ def test_basis_learning_puts_kernels_where_the_forcing_bends():
 def test_config_rejects_unknown_and_bad_options():
     with pytest.raises(ConfigError, match="did you mean 'rollouts'"):
         Config.from_options(rolouts=5)
-    with pytest.raises(ConfigError, match="updates must be > 0"):
+    with pytest.raises(ConfigError, match=r"updates must be in \[1, 100000\]"):
         Config(updates=0)
     with pytest.raises(ConfigError, match="whole number"):
         Config(basis=2.5)
