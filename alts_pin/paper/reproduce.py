@@ -7,12 +7,15 @@ timing.json (wall times; the only file that differs between two sweeps of the sa
 
 from __future__ import annotations
 
+import contextlib
+import fcntl
 import json
 import os
 import time
+from collections.abc import Iterator
 from pathlib import Path
 
-from .grid import Grid
+from .grid import Grid, SweepError
 from .runs import RUNS_FILE, load_runs, write_atomic
 from .sweep import SweepStats, sweep
 from .tables import Summary, write_tables
@@ -31,6 +34,36 @@ def reproduce(
 ) -> tuple[SweepStats, Summary, list[Path]]:
     """Sweep (resuming), then tables and figures from runs.jsonl, then timing.json."""
     out = Path(out)
+    with _one_writer(out):
+        return _reproduce(grid, out, jobs, quiet, scheduler, figures, log)
+
+
+@contextlib.contextmanager
+def _one_writer(out: Path) -> Iterator[None]:
+    """One reproduce per folder at a time: an OS lock on DIR/.lock, held until the end (and
+    dropped by the OS if the process dies), so two processes never compute the same runs."""
+    out.mkdir(parents=True, exist_ok=True)
+    with open(out / ".lock", "a+") as fh:
+        try:
+            fcntl.flock(fh, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            fh.seek(0)
+            holder = fh.read().strip() or "another process"
+            raise SweepError(
+                f"{out} is being written by another alts-pin reproduce (pid {holder}): wait for "
+                "it to finish, or give another --out"
+            ) from None
+        fh.seek(0)
+        fh.truncate()
+        fh.write(str(os.getpid()))
+        fh.flush()
+        try:
+            yield
+        finally:
+            fcntl.flock(fh, fcntl.LOCK_UN)
+
+
+def _reproduce(grid, out, jobs, quiet, scheduler, figures, log):
     t0 = time.perf_counter()
     stats = sweep(grid, out, jobs, quiet, scheduler, log)
     records = load_runs(out / RUNS_FILE)  # the tables come from the file, nothing else

@@ -8,7 +8,9 @@ are written atomically (a temporary file, then a rename), never half-written.
 from __future__ import annotations
 
 import json
+import math
 import os
+from collections.abc import Callable
 from pathlib import Path
 
 from ..files import write_text
@@ -18,34 +20,77 @@ __all__ = ["RUNS_FILE", "append", "load_runs", "repair", "write_atomic"]
 RUNS_FILE = "runs.jsonl"
 
 
-def load_runs(path: str | os.PathLike) -> dict[str, dict]:
-    """Records of runs.jsonl by key; the first of duplicate keys wins, a torn line is skipped."""
+# what the tables and figures read of a record; a line without them is damaged
+_REQUIRED = {"key": str, "settings": dict, "cost": dict, "via_error_rad": float, "curve": dict}
+
+
+def load_runs(
+    path: str | os.PathLike, warn: Callable[[str], None] | None = None
+) -> dict[str, dict]:
+    """Records of runs.jsonl by key; the first of duplicate keys wins.
+
+    A torn last line (a kill during a write) is not a finished run. A damaged line (not UTF-8,
+    not JSON, a record without what the tables read) is skipped, and `warn` is told its line
+    number: that run is computed again. The file itself is never rewritten here.
+    """
     out: dict[str, dict] = {}
     path = Path(path)
     if not path.exists():
         return out
-    with open(path, encoding="utf-8") as fh:
-        for line in fh:
-            if not line.endswith("\n"):
+    with open(path, "rb") as fh:
+        for number, raw in enumerate(fh, start=1):
+            if not raw.endswith(b"\n"):
                 break  # a line cut by a kill: not a finished run
+            why = None
             try:
-                rec = json.loads(line)
-            except json.JSONDecodeError:
+                rec = json.loads(raw.decode("utf-8"))
+                why = _damage(rec)
+            except UnicodeDecodeError:
+                why = "not UTF-8 text"
+            except json.JSONDecodeError as exc:
+                why = f"not JSON ({exc.msg})"
+            if why is not None:
+                if warn is not None:
+                    warn(f"{path}: line {number} skipped ({why}); that run is computed again")
                 continue
-            if isinstance(rec, dict) and "key" in rec:
-                out.setdefault(rec["key"], rec)
+            out.setdefault(rec["key"], rec)
     return out
 
 
+def _damage(rec: object) -> str | None:
+    """What is wrong with a record, or None."""
+    if not isinstance(rec, dict):
+        return "not a JSON object"
+    for name, kind in _REQUIRED.items():
+        value = rec.get(name)
+        ok = (
+            isinstance(value, int | float) and not isinstance(value, bool)
+            if kind is float
+            else (isinstance(value, kind))
+        )
+        if not ok:
+            return f"no valid {name!r}"
+    total = rec["cost"].get("total")
+    if isinstance(total, bool) or not isinstance(total, int | float) or not math.isfinite(total):
+        return "no valid 'cost.total'"
+    return None
+
+
 def repair(path: Path) -> None:
-    """Cut a torn last line (a kill during a write) so that the next line starts cleanly."""
+    """Cut a torn last line (a kill during a write) so that the next line starts cleanly; the
+    cut bytes are kept in runs.jsonl.damaged beside it."""
     if not path.exists() or path.stat().st_size == 0:
         return
     with open(path, "rb+") as fh:
         data = fh.read()
         if data.endswith(b"\n"):
             return
-        fh.truncate(data.rfind(b"\n") + 1)
+        keep = data.rfind(b"\n") + 1
+        with open(path.with_name(path.name + ".damaged"), "ab") as side:
+            side.write(data[keep:] + b"\n")
+            side.flush()
+            os.fsync(side.fileno())
+        fh.truncate(keep)
 
 
 def append(fh, record: dict) -> None:
