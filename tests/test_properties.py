@@ -1,0 +1,88 @@
+"""Property tests (hypothesis): kinematic round trips, result files, plans on random tasks."""
+
+import json
+
+import numpy as np
+import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+import alts_pin as ap
+
+SETTINGS = settings(
+    max_examples=20, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture]
+)
+ROBOTS = {name: ap.load_robot(name) for name in ("scara", "planar10", "ur5")}
+
+
+def _inside(robot: ap.Robot, u: np.ndarray, margin: float = 0.05) -> np.ndarray:
+    """A configuration from u ∈ [0, 1]^nq, inside the limits (finite box for unbounded ones)."""
+    lo = np.maximum(robot.lower, -np.pi)
+    hi = np.minimum(robot.upper, np.pi)
+    return lo + (hi - lo) * (margin + (1 - 2 * margin) * u)
+
+
+def _units(n: int):
+    return st.lists(st.floats(0, 1), min_size=n, max_size=n).map(np.array)
+
+
+@pytest.mark.parametrize("name", list(ROBOTS))
+@SETTINGS
+@given(data=st.data())
+def test_ik_reaches_the_forward_kinematics_of_any_configuration(name, data):
+    robot = ROBOTS[name]
+    q = _inside(robot, data.draw(_units(robot.nq)))
+    target = robot.position(q)
+    found = robot.ik(target, rng=np.random.default_rng(0))
+    assert np.linalg.norm(robot.position(found) - target) <= 1e-6
+    assert np.all(found >= robot.lower - 1e-9) and np.all(found <= robot.upper + 1e-9)
+
+
+@SETTINGS
+@given(
+    start=_units(3),
+    goal=_units(3),
+    via=_units(3),
+    t_via=st.integers(30, 470).map(lambda k: k / 100),
+    method=st.sampled_from(sorted(ap.METHODS)),
+)
+def test_every_method_plans_a_finite_trajectory_from_the_start(start, goal, via, t_via, method):
+    robot = ROBOTS["scara"]
+    joints = ("q1", "q2", "q3")
+    idx = robot.joint_indices(joints)
+    pts = [_inside(robot, np.r_[u, 0.5])[idx] for u in (start, goal, via)]
+    task = ap.make_task(robot, pts[0], pts[1], [(t_via, pts[2])], joints=joints, cartesian=False)
+    res = ap.plan(task, method, seed=0, updates=6, rollouts=6, reuse=3, elites=3)
+    assert np.isfinite(res.q).all() and np.isfinite(res.qd).all() and np.isfinite(res.qdd).all()
+    np.testing.assert_array_equal(res.q[0], task.start)
+    assert np.isfinite(res.cost.total) and res.cost.total > 0
+
+
+@SETTINGS
+@given(
+    n=st.integers(2, 40),
+    d=st.integers(1, 4),
+    seed=st.integers(0, 2**32 - 1),
+    warnings=st.lists(st.text(max_size=30), max_size=3),
+)
+def test_a_result_survives_its_json_file(n, d, seed, warnings):
+    rng = np.random.default_rng(seed)
+    res = ap.plan(ap.paper_task("scara", via=1.5), "ilwr-pi2", seed=0, updates=2)
+    # a result of another shape: every array drawn anew, lengths consistent
+    arrays = {k: rng.normal(size=(n, d)) for k in ("q", "qd", "qdd", "demo", "q_initial")}
+    d_ = res.to_dict()
+    d_.update({k: v.tolist() for k, v in arrays.items()})
+    d_.update(
+        t=np.arange(n).tolist(),
+        joint_names=[f"j{k}" for k in range(d)],
+        start=rng.normal(size=d).tolist(),
+        goal=rng.normal(size=d).tolist(),
+        ee_path=rng.normal(size=(n, 3)).tolist(),
+        vias=[{"t": 0.5, "q": rng.normal(size=d).tolist(), "position": None}],
+        basis={"centers": rng.random((d, 3)).tolist(), "widths": rng.random((d, 3)).tolist()},
+        bases=[],
+        warnings=warnings,
+    )
+    back = ap.Result.from_dict(json.loads(json.dumps(d_)))
+    assert back.to_dict() == d_
+    np.testing.assert_array_equal(back.q, arrays["q"])
