@@ -1,51 +1,73 @@
-"""alts_pin: via-point trajectory learning (DMP-iLWR, PI²-DP, ALTS) on Pinocchio robot models."""
+"""alts_pin: via-point trajectory learning (DMP-iLWR, PI²-DP, ALTS) on Pinocchio robot models.
 
-from importlib import metadata
+The public names load on first use (PEP 562), so `import alts_pin` is cheap and a command line
+that is interrupted while it starts never shows a traceback; `from alts_pin import plan` and
+`alts_pin.plan` work as usual.
+"""
 
-from .core.config import Config
-from .errors import AltsPinError, ConfigError, IKError, ResultError, RobotError, TaskError
-from .paper.presets import paper_task
-from .planner import METHODS, Method, plan
-from .result import (
-    BasisTrial,
-    Cost,
-    Errors,
-    HistoryEntry,
-    LearnedBasis,
-    Result,
-    ViaError,
-    ViaPoint,
+from importlib import import_module, metadata
+
+from .errors import (
+    AltsPinError,
+    ConfigError,
+    IKError,
+    PlanError,
+    ResultError,
+    RobotError,
+    TaskError,
 )
-from .robot import Robot
-from .tasks import Task, Via, make_task
-from .urdf import load_robot
 
 __version__ = metadata.version("alts-pin")  # one version source: pyproject.toml
 
+# public name → the module that defines it
+_LAZY = {
+    "Config": ".core.config",
+    "METHODS": ".planner",
+    "Method": ".planner",
+    "plan": ".planner",
+    **dict.fromkeys(
+        (
+            "BasisTrial",
+            "Cost",
+            "Errors",
+            "HistoryEntry",
+            "LearnedBasis",
+            "Limits",
+            "Optimality",
+            "Result",
+            "ViaError",
+            "ViaPoint",
+        ),
+        ".result",
+    ),
+    "Robot": ".robot",
+    "Task": ".tasks",
+    "Via": ".tasks",
+    "make_task": ".tasks",
+    "load_robot": ".urdf",
+    "paper_task": ".paper.presets",
+}
+
 __all__ = [
-    "METHODS",
     "AltsPinError",
-    "BasisTrial",
-    "Config",
     "ConfigError",
-    "Cost",
-    "Errors",
-    "HistoryEntry",
     "IKError",
-    "LearnedBasis",
-    "Method",
-    "Result",
+    "PlanError",
     "ResultError",
-    "Robot",
     "RobotError",
-    "Task",
     "TaskError",
-    "Via",
-    "ViaError",
-    "ViaPoint",
     "__version__",
-    "load_robot",
-    "make_task",
-    "paper_task",
-    "plan",
+    *_LAZY,
 ]
+
+
+def __getattr__(name: str) -> object:
+    if name not in _LAZY:
+        raise AttributeError(f"module 'alts_pin' has no attribute {name!r}")
+    value = getattr(import_module(_LAZY[name], __name__), name)
+    globals()[name] = value  # once loaded, an ordinary attribute
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted({*globals(), *_LAZY})

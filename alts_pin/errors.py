@@ -23,3 +23,7 @@ class ConfigError(AltsPinError):
 
 class ResultError(AltsPinError):
     """A result file that is not one, or is damaged: names the file and the field."""
+
+
+class PlanError(AltsPinError):
+    """A plan that failed: learning diverged; the message says which option to change."""

@@ -31,8 +31,8 @@ class JointLimits:
     joint: str
     q_min: float
     q_max: float
-    lower: float
-    upper: float
+    lower: float | None  # None: unbounded (a continuous joint)
+    upper: float | None
     peak_velocity: float  # max |q̇| (rad/s or m/s)
     velocity_limit: float | None
     peak_acceleration: float  # max |q̈|
@@ -49,6 +49,8 @@ class JointLimits:
         """The peak ratio of one of KINDS (0 where that limit is not given)."""
         if kind == "position":
             ends = np.array([self.q_min, self.q_max])
+            if self.lower is None or self.upper is None:
+                return 0.0
             return float(_position_ratio(ends, self.lower, self.upper).max())
         peak, limit = {
             "velocity": (self.peak_velocity, self.velocity_limit),
@@ -115,8 +117,8 @@ def check_limits(
                 joint=name,
                 q_min=float(full[:, k].min()),
                 q_max=float(full[:, k].max()),
-                lower=float(robot.lower[k]),
-                upper=float(robot.upper[k]),
+                lower=_finite(robot.lower[k]),
+                upper=_finite(robot.upper[k]),
                 peak_velocity=float(np.abs(vel[:, k]).max()),
                 velocity_limit=_given(robot.velocity_limit[k]),
                 peak_acceleration=float(np.abs(acc[:, k]).max()),
@@ -144,6 +146,10 @@ def _acceleration_limits(limit, robot: Robot, planned: np.ndarray) -> np.ndarray
         )
     out[planned] = arr
     return out
+
+
+def _finite(value: float) -> float | None:
+    return float(value) if np.isfinite(value) else None
 
 
 def _given(limit: float) -> float | None:

@@ -1,17 +1,23 @@
 """`plan(task, method, seed, **options) -> Result`: composes the learning core with a task."""
 
+import numbers
 import time
 from dataclasses import dataclass
 from importlib import metadata
+from typing import Literal
 
 import numpy as np
 from threadpoolctl import threadpool_limits
 
+from . import checks
 from . import demo as demo_mod
 from .core import cost as cost_mod
-from .core.alts import BasisLearning, Problem, learn
+from .core import exact
+from .core.alts import BasisLearning, Learned, Problem, learn
+from .core.bound import bound
 from .core.config import Config
 from .core.dmp import DMP, demo_derivatives, fit_weights, minimum_jerk, target_forcing
+from .core.optimum import optimum
 from .errors import ConfigError
 from .result import (
     BasisTrial,
@@ -19,23 +25,29 @@ from .result import (
     Errors,
     HistoryEntry,
     LearnedBasis,
+    Optimality,
     Result,
     ViaError,
     ViaPoint,
 )
 from .tasks import Task
 
+Solver = Literal["pi2", "exact"]
+
 
 @dataclass(frozen=True)
 class Method:
-    """A planning method as data: its label, the policy, the exploration and what happens when
-    the cost stalls. Consumers ask it (`learns_basis`, `restarts`), never compare method names."""
+    """A planning method as data: its label, the policy, the exploration, what happens when the
+    cost stalls and how w is found. Consumers ask it (`learns_basis`, `restarts`, `solver`),
+    never compare method names."""
 
     name: str  # the key of METHODS, as in `plan --method`
     label: str  # as tables and figures print it (the paper's names)
     kind: str  # "ilwr" or "lwr"
-    dual: bool  # PI²-DP per-basis exploration, else PI²
+    dual: bool  # PI²-DP per-basis exploration, else PI² (no exploration with solver "exact")
     basis_learning: BasisLearning
+    # how w is found: PI² rollouts (core/alts.py), or eq. (31) solved exactly (core/exact.py)
+    solver: Solver = "pi2"
 
     @property
     def learns_basis(self) -> bool:
@@ -55,6 +67,8 @@ METHODS = {
         Method("ilwr-pi2", "iLWR-PI²", "ilwr", True, "none"),
         Method("ilwr-pi2-restart", "iLWR-PI² restart", "ilwr", True, "restart"),
         Method("alts", "iLWR-PI²-AL (ALTS)", "ilwr", True, "gmm"),
+        Method("ilwr-exact", "iLWR-exact", "ilwr", False, "none", "exact"),
+        Method("alts-exact", "ALTS-exact", "ilwr", False, "gmm", "exact"),
     )
 }
 
@@ -78,29 +92,76 @@ def plan(
     method: str = "alts",
     seed: int = 0,
     demo: tuple[np.ndarray, np.ndarray] | None = None,
+    *,
+    acceleration_limit: float | list[float] | None = None,
+    via_tolerance: tuple[float, float] = checks.VIA_TOLERANCE,
     **options,
 ) -> Result:
     """Learn a trajectory for `task` with `method`; options are `Config` fields.
 
     `demo` is a user's demonstration (t (M,), q (M, D)); by default a minimum-jerk motion from
-    start to goal over the task duration. The same seed gives bitwise the same result.
+    start to goal over the task duration. The same seed gives bitwise the same result. Every
+    result carries its certificate (`Result.optimality`), computed after the plan's timing, and
+    its safety verdict: `Result.limits` (velocity and position limits of the URDF, accelerations
+    against `acceleration_limit`) and `Result.ok` (limits held, every via within
+    `via_tolerance` = (rad, mm)); what fails is also a line of `Result.warnings`. Nothing is
+    raised for those: the caller decides (the CLI's --strict exits 3).
     """
     if method not in METHODS:
         raise ConfigError(f"unknown method {method!r}; known: {', '.join(METHODS)}")
+    seed = _seed(seed)
     config = Config.from_options(**options)
     m = METHODS[method]
     t0 = time.perf_counter()
     with threadpool_limits(1):  # one thread: BLAS/OpenMP oversubscribed the 2 cores here
         dmp = make_dmp(m.kind, task, config)
+        checks.check_grid(task, dmp)
         problem = _problem(task, config)
         warnings = _unreachable_vias(task, problem.scale)
         basis = dmp.initial_basis(task.n_joints, config.basis)
         demo_q, w = _imitate(dmp, task, basis, demo, config)
-        out = learn(
-            dmp, problem, basis, w, config, np.random.default_rng(seed), m.dual, m.basis_learning
-        )
-    plan_s = time.perf_counter() - t0
-    return _result(task, method, seed, config, dmp, out, demo_q, plan_s, warnings)
+        rng = np.random.default_rng(seed)
+        if m.solver == "exact":
+            out = exact.solve(dmp, problem, basis, w, config, rng, m.basis_learning)
+        else:
+            out = learn(dmp, problem, basis, w, config, rng, m.dual, m.basis_learning)
+        plan_s = time.perf_counter() - t0
+        fin = out.final
+        checks.check_trajectory(task, fin.q[0].T, fin.qd[0].T, fin.qdd[0].T)
+        optimality = certificate(dmp, problem, out)  # timed apart: not part of plan_s
+    res = _result(task, method, seed, config, dmp, out, demo_q, plan_s, warnings, optimality)
+    res.limits, res.ok, unsafe = checks.verdict(
+        task, res.t, res.q, res.qd, res.qdd, res.errors, acceleration_limit, via_tolerance
+    )
+    res.warnings.extend(unsafe)
+    return res
+
+
+def _seed(seed: object) -> int:
+    """A seed as numpy's generators take it: a whole number >= 0 (numpy integers accepted)."""
+    if isinstance(seed, bool) or not isinstance(seed, numbers.Integral) or seed < 0:
+        raise ConfigError(f"seed must be a whole number >= 0, got {seed!r}")
+    return int(seed)
+
+
+def certificate(dmp: DMP, problem: Problem, out: Learned) -> Optimality:
+    """How good a learned policy is: its cost against J* of its final basis (`core.optimum`)
+    and that against the any-trajectory bound (`core.bound`), both with the basis's basis term,
+    so that cost ≥ optimum ≥ bound compare like with like."""
+    t0 = time.perf_counter()
+    opt = optimum(dmp, out.basis, problem)
+    basis_term = opt.terms["basis"]
+    lower = bound(dmp, problem).total + basis_term
+    cost = float(out.final.total[0])
+    return Optimality(
+        optimum=opt.total,
+        basis_term=basis_term,
+        bound=lower,
+        optimizer_gap=cost / opt.total - 1.0,
+        basis_gap=opt.total / lower - 1.0,
+        via_error=opt.via_error,
+        seconds=time.perf_counter() - t0,
+    )
 
 
 def _problem(task: Task, config: Config) -> Problem:
@@ -114,7 +175,7 @@ def _problem(task: Task, config: Config) -> Problem:
     return Problem(x0, targets, _scale(x0, g, config))
 
 
-def _result(task, method, seed, config, dmp, out, demo_q, plan_s, warnings) -> Result:
+def _result(task, method, seed, config, dmp, out, demo_q, plan_s, warnings, optimality) -> Result:
     """The typed result of a learning run: trajectories (N+1, D), cost, errors, history."""
     fin = out.final
     q = fin.q[0].T
@@ -153,10 +214,12 @@ def _result(task, method, seed, config, dmp, out, demo_q, plan_s, warnings) -> R
         demo=demo_q.T,
         q_initial=out.initial.q[0].T,
         rollouts=out.rollouts,
-        timing={"plan_s": plan_s},
+        timing={"plan_s": plan_s, "certificate_s": optimality.seconds},
         versions=_versions(),
         urdf=str(task.robot.urdf_path) if task.robot.urdf_path else None,
         warnings=warnings,
+        optimality=optimality,
+        urdf_sha256=task.robot.urdf_sha256(),
     )
 
 

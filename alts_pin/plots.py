@@ -43,6 +43,8 @@ COLORS = {
     "ilwr-pi2": "tab:orange",
     "ilwr-pi2-restart": "tab:purple",
     "alts": "tab:red",  # the paper draws iLWR-PI²-AL in red
+    "ilwr-exact": "tab:gray",
+    "alts-exact": "tab:brown",
 }
 DEMO_COLOR = "tab:green"  # the paper's LfD trajectory is green
 

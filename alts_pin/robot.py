@@ -1,19 +1,23 @@
-"""Robots on Pinocchio: forward kinematics, Jacobians, IK, limits and lazy geometry models.
+"""Robots on Pinocchio: configurations, forward kinematics, Jacobians, IK, lazy geometry models.
 
 Build one with `alts_pin.urdf.load_robot`. Models are kinematics-only (~1 ms); meshes are read
-lazily, on first access of `Robot.visual_model` / `collision_model`. Every configuration is a
-plain (nq,) array: all supported robots have nq == nv (1-DOF joints). With urdf.py (and the
-viewer), the only module that imports Pinocchio.
+lazily, on first access of `Robot.visual_model` / `collision_model`. A configuration is a plain
+(nq,) array of angles (rad) and displacements (m), one number per movable joint in Pinocchio's
+order. Pinocchio's own configuration differs in two ways, converted here at the edges
+(`model_q`, `angles`): a continuous joint is (cos θ, sin θ) there, and a mimic joint, which
+Pinocchio sees as a free joint, is set from its master (q = multiplier · q_master + offset).
+Pinocchio is imported here, in ik.py, chains.py and urdf.py, and by the viewer.
 """
 
 from __future__ import annotations
 
 import contextlib
+import hashlib
 import math
 import os
 import sys
 import tempfile
-from collections.abc import Iterator, Sequence
+from collections.abc import Iterator, Mapping, Sequence
 from dataclasses import dataclass, field
 from functools import cached_property
 from pathlib import Path
@@ -21,17 +25,40 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 
-from .errors import IKError, RobotError, TaskError
+from . import ik as ik_mod
+from .chains import frame_id_of
+from .errors import RobotError, TaskError
 
-__all__ = ["Robot", "c_stderr_captured", "frame_id_of", "urdfdom_reason"]
+__all__ = ["Mimic", "Robot", "c_stderr_captured", "frame_id_of", "urdfdom_reason"]
 
 _REVOLUTE = {"JointModelRX", "JointModelRY", "JointModelRZ", "JointModelRevoluteUnaligned"}
-_TWO_PI = 2.0 * math.pi
+#: Continuous joints: nq = 2 (cos θ, sin θ), nv = 1.
+CONTINUOUS = {
+    "JointModelRUBX",
+    "JointModelRUBY",
+    "JointModelRUBZ",
+    "JointModelRevoluteUnboundedUnaligned",
+}
+
+
+@dataclass(frozen=True)
+class Mimic:
+    """A URDF `<mimic>`: `joint` follows `master` as q = multiplier · q_master + offset."""
+
+    joint: str
+    master: str
+    multiplier: float = 1.0
+    offset: float = 0.0
 
 
 @dataclass(eq=False)
 class Robot:
-    """A kinematic model with one end-effector frame; build it with `urdf.load_robot`."""
+    """A kinematic model with one end-effector frame; build it with `urdf.load_robot`.
+
+    `builtin` is the built-in name (`ur5`, `scara`, `planar10`) or None for a user's URDF;
+    `default_joints` are the joints a task plans by default (the movable joints from the base
+    to `frame`, mimic joints excepted); `mimic` lists the joints that follow another.
+    """
 
     name: str
     model: pin.Model = field(repr=False)
@@ -46,39 +73,117 @@ class Robot:
     velocity_limit: np.ndarray = field(repr=False)
     # URDF text when the model was built from memory (no file), for the lazy geometry models.
     urdf_xml: str | None = field(default=None, repr=False)
+    builtin: str | None = None
+    mimic: tuple[Mimic, ...] = field(default=(), repr=False)
+    default_joints: tuple[str, ...] = field(default=(), repr=False)
 
     def __post_init__(self) -> None:
-        revolute = np.zeros(self.model.nq, dtype=bool)
-        for joint in list(self.model.joints)[1:]:
-            if joint.shortname() in _REVOLUTE:
-                revolute[joint.idx_q] = True
-        self._revolute = revolute
+        joints = list(self.model.joints)[1:]
+        if len(joints) != len(self.joint_names) or self.model.nv != len(joints):
+            raise RobotError(f"{self.name}: one configuration number per 1-DOF joint expected")
+        kinds = [j.shortname() for j in joints]
+        self._revolute = np.array([k in _REVOLUTE or k in CONTINUOUS for k in kinds], dtype=bool)
+        self._continuous = np.array([k in CONTINUOUS for k in kinds], dtype=bool)
+        # Index maps between our angles (one per joint) and Pinocchio's q (cos/sin pairs).
+        self._q_at = np.array([j.idx_q for j in joints], dtype=int)
+        self._cont = np.flatnonzero(self._continuous)
+        self._plain = np.flatnonzero(~self._continuous)
+        idx = {n: k for k, n in enumerate(self.joint_names)}
+        self._mimic_idx = np.array([idx[m.joint] for m in self.mimic], dtype=int)
+        self._master_idx = np.array([idx[m.master] for m in self.mimic], dtype=int)
+        self._mimic_mul = np.array([m.multiplier for m in self.mimic], dtype=float)
+        self._mimic_off = np.array([m.offset for m in self.mimic], dtype=float)
+        if not self.default_joints:
+            self.default_joints = self.free_joints
 
     # ---- basic facts ---------------------------------------------------------------------
     @property
     def nq(self) -> int:
-        """Number of configuration components (== nv for every supported robot)."""
-        return self.model.nq
+        """Number of joint values in a configuration (Pinocchio's own count is `model.nq`)."""
+        return len(self.joint_names)
 
     @property
     def revolute(self) -> np.ndarray:
         """Boolean mask (nq,) of revolute components (angles that may be shifted by 2π)."""
         return self._revolute.copy()
 
+    @property
+    def continuous(self) -> np.ndarray:
+        """Boolean mask (nq,) of continuous joints (revolute without limits)."""
+        return self._continuous.copy()
+
+    @property
+    def free_joints(self) -> tuple[str, ...]:
+        """The joints that can be planned: every joint but the mimic ones."""
+        mimics = {m.joint for m in self.mimic}
+        return tuple(n for n in self.joint_names if n not in mimics)
+
     def neutral(self) -> np.ndarray:
-        """Pinocchio's neutral configuration (zeros for our robots), clipped into the limits."""
-        return np.clip(pin.neutral(self.model), self.lower, self.upper)
+        """Pinocchio's neutral configuration (zero angles), clipped into the limits."""
+        neutral = self.angles(pin.neutral(self.model))
+        return self.follow_mimic(np.clip(neutral, self.lower, self.upper))
+
+    def middle(self) -> np.ndarray:
+        """The middle of each joint's limits (0 where a limit is infinite)."""
+        finite = np.isfinite(self.lower) & np.isfinite(self.upper)
+        mid = np.zeros(self.nq)
+        mid[finite] = 0.5 * (self.lower[finite] + self.upper[finite])
+        return self.follow_mimic(mid)
+
+    def urdf_sha256(self) -> str | None:
+        """SHA-256 of the URDF this robot was built from (its file, or its text); None if the
+        file is gone. A result keeps it, so that replaying it on an edited URDF is said."""
+        if self.urdf_path is not None:
+            try:
+                return hashlib.sha256(Path(self.urdf_path).read_bytes()).hexdigest()
+            except OSError:
+                return None
+        return hashlib.sha256(self.urdf_xml.encode()).hexdigest() if self.urdf_xml else None
 
     def default_q_fixed(self) -> np.ndarray:
         """The configuration holding the joints a task does not plan: 0 clipped into the limits."""
-        return np.clip(np.zeros(self.nq), self.lower, self.upper)
+        return self.follow_mimic(np.clip(np.zeros(self.nq), self.lower, self.upper))
+
+    # ---- configurations ------------------------------------------------------------------
+    def follow_mimic(self, q: np.ndarray) -> np.ndarray:
+        """`q` (..., nq) with every mimic joint set from its master (a copy if one changes)."""
+        if not self.mimic:
+            return q
+        q = np.array(q, dtype=float)
+        q[..., self._mimic_idx] = self._mimic_mul * q[..., self._master_idx] + self._mimic_off
+        return q
+
+    def model_q(self, q: object) -> np.ndarray:
+        """Pinocchio's configuration(s) (..., model.nq) of joint values (..., nq): continuous
+        joints as (cos, sin), mimic joints from their master. What `pin.*` functions take."""
+        arr = self.follow_mimic(np.asarray(q, dtype=float))
+        if not self._cont.size:
+            return arr
+        out = np.empty((*arr.shape[:-1], self.model.nq))
+        out[..., self._q_at[self._plain]] = arr[..., self._plain]
+        theta = arr[..., self._cont]
+        out[..., self._q_at[self._cont]] = np.cos(theta)
+        out[..., self._q_at[self._cont] + 1] = np.sin(theta)
+        return out
+
+    def angles(self, qm: object) -> np.ndarray:
+        """Joint values (..., nq) of Pinocchio configuration(s) (..., model.nq)."""
+        arr = np.asarray(qm, dtype=float)
+        if not self._cont.size:
+            return arr.copy()
+        out = np.empty((*arr.shape[:-1], self.nq))
+        out[..., self._plain] = arr[..., self._q_at[self._plain]]
+        at = self._q_at[self._cont]
+        out[..., self._cont] = np.arctan2(arr[..., at + 1], arr[..., at])
+        return out
 
     def full_configurations(
         self, joints: Sequence[str], values: object, q_fixed: object = None
     ) -> np.ndarray:
         """Full configurations (..., nq) from values (..., D) of the named `joints`.
 
-        The other joints stay at `q_fixed` (nq,), by default at `default_q_fixed()`.
+        The other joints stay at `q_fixed` (nq,), by default at `default_q_fixed()`; mimic
+        joints follow their master.
         """
         arr = np.asarray(values, dtype=float)
         names = list(joints)
@@ -91,7 +196,35 @@ class Robot:
         base = self.default_q_fixed() if q_fixed is None else self.check_q(q_fixed)
         out = np.broadcast_to(base, (*arr.shape[:-1], self.nq)).copy()
         out[..., idx] = arr
-        return out
+        return self.follow_mimic(out)
+
+    def posture(self, values: object, joints: Sequence[str] | None = None, base: object = None):
+        """A full configuration (nq,) from nq values, from values of `joints`, or from a
+        {joint name: value} mapping; the other joints from `base` (default
+        `default_q_fixed()`), mimic joints from their master. TaskError names what is expected.
+        """
+        q = self.default_q_fixed() if base is None else self.check_q(base)
+        mapping = isinstance(values, Mapping)
+        try:
+            arr = np.array(list(values.values()) if mapping else values, dtype=float)
+        except (TypeError, ValueError):
+            raise TaskError(f"joint values must be numbers, got {values!r}") from None
+        if arr.ndim != 1:
+            raise TaskError(f"expected a list of joint values, got shape {arr.shape}")
+        if mapping:
+            names = list(values)
+        elif arr.size == self.nq:
+            names = list(self.joint_names)
+        elif joints is not None and arr.size == len(joints):
+            names = list(joints)
+        else:
+            some = f"{len(joints)} planned ({', '.join(joints)}) or " if joints else ""
+            raise TaskError(
+                f"expected {some}{self.nq} joint values ({', '.join(self.joint_names)}), "
+                f"got {arr.size}"
+            )
+        q[self.joint_indices(names)] = arr
+        return self.follow_mimic(self.check_q(q))
 
     def joint_indices(self, names: Sequence[str]) -> np.ndarray:
         """Configuration indices of the named joints, in the given order (TaskError if unknown)."""
@@ -104,13 +237,23 @@ class Robot:
             idx.append(self.joint_names.index(n))
         return np.asarray(idx, dtype=int)
 
+    def check_plannable(self, names: Sequence[str]) -> None:
+        """TaskError if one of the named joints mimics another (it cannot move on its own)."""
+        for m in self.mimic:
+            if m.joint in names:
+                raise TaskError(
+                    f"{self.name}: joint {m.joint!r} mimics {m.master!r} and follows it; "
+                    f"plan {m.master!r} instead"
+                )
+
     def random_q(self, rng: np.random.Generator | None = None) -> np.ndarray:
         """A configuration drawn uniformly within the limits (±π where a limit is infinite)."""
         rng = np.random.default_rng() if rng is None else rng
-        lo, hi = self._sampling_box()
-        return lo + rng.random(self.nq) * (hi - lo)
+        lo, hi = self.sampling_box()
+        return self.follow_mimic(lo + rng.random(self.nq) * (hi - lo))
 
-    def _sampling_box(self) -> tuple[np.ndarray, np.ndarray]:
+    def sampling_box(self) -> tuple[np.ndarray, np.ndarray]:
+        """The limits, with ±π where a limit is infinite (continuous joints): where IK restarts."""
         lo = np.where(np.isfinite(self.lower), self.lower, -math.pi)
         hi = np.where(np.isfinite(self.upper), self.upper, math.pi)
         return lo, hi
@@ -137,13 +280,13 @@ class Robot:
     def frame_placement(self, frame: str, q: object = None) -> pin.SE3:
         """Placement in the world of any frame of the model at `q` (default: neutral)."""
         fid = frame_id_of(self.model, frame, self.name)
-        qq = pin.neutral(self.model) if q is None else self.check_q(q)
+        qq = pin.neutral(self.model) if q is None else self.model_q(self.check_q(q))
         pin.framesForwardKinematics(self.model, self.data, qq)
         return self.data.oMf[fid].copy()
 
     def fk(self, q: object) -> pin.SE3:
         """Placement of the end-effector frame in the world at configuration `q`."""
-        pin.framesForwardKinematics(self.model, self.data, self.check_q(q))
+        pin.framesForwardKinematics(self.model, self.data, self.model_q(self.check_q(q)))
         return self.data.oMf[self.frame_id].copy()
 
     def position(self, q: object) -> np.ndarray:
@@ -158,14 +301,24 @@ class Robot:
         return np.array([self.position(q) for q in arr]).reshape(len(arr), 3)
 
     def jacobian(self, q: object) -> np.ndarray:
-        """Frame Jacobian (6, nv), LOCAL_WORLD_ALIGNED: rows v (3) then ω (3), in world axes."""
-        pin.computeJointJacobians(self.model, self.data, self.check_q(q))
+        """Frame Jacobian (6, nq) d(v, ω)/dq, LOCAL_WORLD_ALIGNED (world axes); a mimic joint's
+        motion counts in its master's column (its own column is zero)."""
+        pin.computeJointJacobians(self.model, self.data, self.model_q(self.check_q(q)))
         pin.updateFramePlacement(self.model, self.data, self.frame_id)
-        return np.array(
-            pin.getFrameJacobian(self.model, self.data, self.frame_id, pin.LOCAL_WORLD_ALIGNED)
-        )
+        J = pin.getFrameJacobian(self.model, self.data, self.frame_id, pin.LOCAL_WORLD_ALIGNED)
+        return self.with_mimic_columns(np.array(J))
 
-    # ---- inverse kinematics --------------------------------------------------------------
+    def with_mimic_columns(self, J: np.ndarray) -> np.ndarray:
+        """Pinocchio's Jacobian (rows, nv) as the derivative in our joint values (mimic moved
+        into the master's column); unchanged without mimic joints."""
+        if not self.mimic:
+            return J
+        J = J.copy()
+        for k, master, mul in zip(self._mimic_idx, self._master_idx, self._mimic_mul, strict=True):
+            J[:, master] += mul * J[:, k]
+            J[:, k] = 0.0
+        return J
+
     def ik(
         self,
         target: object,
@@ -173,6 +326,7 @@ class Robot:
         rng: np.random.Generator | None = None,
         *,
         joints: Sequence[str] | None = None,
+        seeds: Sequence[object] = (),
         tol: float = 1e-9,
         max_iter: int = 300,
         restarts: int = 20,
@@ -180,118 +334,15 @@ class Robot:
     ) -> np.ndarray:
         """Configuration (nq,) putting the frame at `target`: a 3-vector (position) or an SE3.
 
-        Damped least squares from `q0` (default neutral), stopping when the error norm (metres;
-        for an SE3 the norm of log6) is below `tol`; only `joints` move (default all). Revolute
-        angles are then shifted by 2π into the limits, nearest the seed, and limits are checked;
-        failures restart from configurations drawn from `rng` (default seeded 0). IKError says
-        how far the best attempt stayed.
+        Damped least squares moving only `joints` (default: all but mimic joints), the others
+        held at `q0` (default neutral). Tried from `q0`, then from each of `seeds` (postures,
+        nq values), the neutral posture and the middle of the limits, then from `restarts`
+        configurations drawn from `rng` (default seeded 0). Stops at an error norm below `tol`
+        (m; for an SE3 the norm of log6); revolute angles are shifted by 2π into the limits,
+        nearest `q0`. IKError says how far the best attempt stayed, and whether the point lies
+        beyond the chain's reach.
         """
-        is_pose = isinstance(target, pin.SE3)
-        goal = target.copy() if is_pose else _check_point(target, f"{self.name} IK target")
-        active = np.arange(self.nq) if joints is None else self.joint_indices(joints)
-        seed = self.neutral() if q0 is None else self.check_q(q0)
-        rng = np.random.default_rng(0) if rng is None else rng
-        lo, hi = self._sampling_box()
-
-        best_q, best_err = seed, math.inf
-        for attempt in range(restarts + 1):
-            start = seed.copy()
-            if attempt > 0:
-                start[active] = lo[active] + rng.random(active.size) * (hi[active] - lo[active])
-            q = self._dls(start, goal, is_pose, active, tol, max_iter, damping)
-            q = self._into_limits(q, seed)  # nearest the caller's seed: stay on its branch
-            err = self._ik_error(q, goal, is_pose)
-            if err < best_err:
-                best_q, best_err = q, err
-            # Wrapping by 2π and clipping a rounding slack may cost a few ulps: allow for them.
-            if err <= tol * (1 + 1e-6) + 1e-14:
-                return q
-        raise IKError(self._ik_failure(goal, is_pose, best_q, restarts + 1))
-
-    def _residual(
-        self, q: np.ndarray, goal: object, is_pose: bool, active: np.ndarray
-    ) -> tuple[np.ndarray, np.ndarray]:
-        """Error vector e and its Jacobian de/dq over the active joints."""
-        # computeJointJacobians also runs the forward kinematics; computeFrameJacobian left
-        # data.oMi stale here, so the frame placement lagged one iteration behind.
-        pin.computeJointJacobians(self.model, self.data, q)
-        M = pin.updateFramePlacement(self.model, self.data, self.frame_id)
-        if is_pose:
-            J = pin.getFrameJacobian(self.model, self.data, self.frame_id, pin.LOCAL)
-            iMd = M.actInv(goal)
-            e = -pin.log6(iMd).vector  # error of the current pose, in the local frame
-            J = pin.Jlog6(iMd.inverse()) @ J
-        else:
-            J = pin.getFrameJacobian(self.model, self.data, self.frame_id, pin.LOCAL_WORLD_ALIGNED)
-            J = J[:3]
-            e = M.translation - goal
-        return e, J[:, active]
-
-    def _dls(self, q, goal, is_pose, active, tol, max_iter, damping) -> np.ndarray:
-        q = q.copy()
-        best, since = math.inf, 0
-        v = np.zeros(self.model.nv)
-        for _ in range(max_iter):
-            e, J = self._residual(q, goal, is_pose, active)
-            err = float(np.linalg.norm(e))
-            if err <= tol:
-                break
-            # Stop an attempt that no longer improves (unreachable target, local minimum).
-            if err < best * (1 - 1e-6):
-                best, since = err, 0
-            else:
-                since += 1
-                if since >= 25:
-                    break
-            # Levenberg-Marquardt-like damping: strong far from the target (robust near
-            # singularities), vanishing close to it (quadratic convergence).
-            lam = damping + 1e-3 * err * err
-            JJt = J @ J.T + lam * np.eye(J.shape[0])
-            dq = -J.T @ np.linalg.solve(JJt, e)
-            step = float(np.linalg.norm(dq))
-            if step > 0.5:  # rad (or m): keep each step in the linear regime
-                dq *= 0.5 / step
-            v[:] = 0.0
-            v[active] = dq
-            q = pin.integrate(self.model, q, v)
-        return q
-
-    def _into_limits(self, q: np.ndarray, seed: np.ndarray) -> np.ndarray:
-        """Shift revolute angles by 2π multiples into the limits (nearest the seed), then clip."""
-        q = q.copy()
-        slack = 1e-10
-        for j in np.flatnonzero(self._revolute):
-            lo, hi = self.lower[j], self.upper[j]
-            if not (np.isfinite(lo) and np.isfinite(hi)):
-                continue
-            kmin = math.ceil((lo - slack - q[j]) / _TWO_PI)
-            kmax = math.floor((hi + slack - q[j]) / _TWO_PI)
-            if kmin <= kmax:
-                k = min(max(round((seed[j] - q[j]) / _TWO_PI), kmin), kmax)
-                q[j] += k * _TWO_PI
-        # Clipping moves q only by the slack, or (out of limits) makes the error visible.
-        return np.clip(q, self.lower, self.upper)
-
-    def _ik_error(self, q: np.ndarray, goal: object, is_pose: bool) -> float:
-        pin.framesForwardKinematics(self.model, self.data, q)
-        M = self.data.oMf[self.frame_id]
-        if is_pose:
-            return float(np.linalg.norm(pin.log6(M.actInv(goal)).vector))
-        return float(np.linalg.norm(M.translation - goal))
-
-    def _ik_failure(self, goal: object, is_pose: bool, q: np.ndarray, attempts: int) -> str:
-        M = self.fk(q)
-        where = goal.translation if is_pose else goal
-        dist = np.linalg.norm(M.translation - where) * 1e3
-        msg = (
-            f"IK for {self.name} (frame {self.frame}): no configuration within the joint limits "
-            f"reaches ({', '.join(f'{x * 1e3:.2f}' for x in where)}) mm; the best of {attempts} "
-            f"attempts stayed {dist:.3f} mm away"
-        )
-        if is_pose:
-            angle = np.degrees(np.linalg.norm(pin.log3(M.rotation.T @ goal.rotation)))
-            msg += f" and {angle:.3f}° in orientation"
-        return msg
+        return ik_mod.solve(self, target, q0, rng, joints, seeds, tol, max_iter, restarts, damping)
 
     # ---- geometry (lazy: reads meshes) ---------------------------------------------------
     @cached_property
@@ -318,31 +369,6 @@ class Robot:
         except (ValueError, RuntimeError, OSError) as exc:
             why = _first_line(str(exc)) or urdfdom_reason(log)
             raise RobotError(f"cannot load the geometry of {self.name}: {why}") from None
-
-
-# ---- shared with urdf.py (which imports this module, never the reverse) ------------------
-def frame_id_of(model: pin.Model, frame: str, robot: str) -> int:
-    """Id of the named frame of `model`; RobotError listing the available frames if absent."""
-    # getFrameId returns nframes for an unknown name instead of failing: check first.
-    if not model.existFrame(frame):
-        links = [f.name for f in model.frames if f.type == pin.FrameType.BODY]
-        shown = links[-12:][::-1]
-        more = f" and {len(links) - len(shown)} more" if len(links) > len(shown) else ""
-        raise RobotError(
-            f"{robot} has no frame {frame!r}; available frames include {', '.join(shown)}{more}"
-        )
-    return model.getFrameId(frame)
-
-
-def _check_point(p: object, what: str) -> np.ndarray:
-    arr = np.asarray(p, dtype=float)
-    if arr.shape != (3,):
-        raise TaskError(
-            f"{what}: expected 3 Cartesian coordinates (x, y, z) in m, got shape {arr.shape}"
-        )
-    if not np.isfinite(arr).all():
-        raise TaskError(f"{what}: coordinates must be finite, got {arr.tolist()}")
-    return arr.copy()
 
 
 # ---- urdfdom writes its parse errors to the C-level stderr: capture them -----------------

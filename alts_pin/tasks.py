@@ -3,8 +3,9 @@
 `make_task` builds a task on any robot (the paper's presets are in alts_pin/paper/presets.py).
 Cartesian points are turned into joint values in one place, `_resolve_points`, by IK seeded from
 the previous point's solution, so a task stays on one IK branch and is reproducible for a seed.
-Conventions: times in s, joint values in rad (or m for prismatic joints), positions in m in
-Pinocchio's world frame; all of the robot's joints not in `joints` stay at `q_fixed`.
+Conventions: times in s, joint values in rad (or m for prismatic joints; a continuous joint is an
+angle too), positions in m in Pinocchio's world frame; all of the robot's joints not in `joints`
+stay at `q_fixed`, and mimic joints follow their master.
 """
 
 from __future__ import annotations
@@ -22,6 +23,11 @@ from .urdf import load_robot
 __all__ = ["Task", "Via", "make_task", "via_pairs"]
 
 _GRID_TOL = 1e-6  # how far (in steps) a time may be off the dt grid from rounding
+#: The most time steps a task may have: a plan holds K rollouts × D joints × N steps at once
+#: (10 × 50 × 20,000 doubles is 80 MB per array), and eq. (31) sums per step.
+MAX_STEPS = 20_000
+#: The most planned joints (the learning core is sized D × N × 2Γ per basis).
+MAX_JOINTS = 50
 
 
 def _frozen_array(value: object, what: str) -> np.ndarray:
@@ -78,7 +84,8 @@ class Task:
     """Move `joints` of `robot` from `start` to `goal` through `vias` in `duration` s, step `dt`.
 
     `start`, `goal` and each `Via.q` hold values of the planned joints only (D = len(joints));
-    `q_fixed` (nq,) holds the other joints (default zeros, clipped into the limits).
+    `q_fixed` (nq,) holds the other joints (default zeros, clipped into the limits); a mimic
+    joint cannot be planned, and its value in `q_fixed` follows its master.
     """
 
     robot: Robot
@@ -95,11 +102,14 @@ class Task:
         if not isinstance(r, Robot):
             raise TaskError(f"robot must be a Robot (see load_robot), got {type(r).__name__}")
         joints = (self.joints,) if isinstance(self.joints, str) else tuple(self.joints)
-        if not joints:
-            raise TaskError("a task needs at least one planned joint")
+        if not joints or not all(isinstance(j, str) and j.strip() for j in joints):
+            raise TaskError(f"a task needs named planned joints, got {list(joints)!r}")
+        if len(joints) > MAX_JOINTS:
+            raise TaskError(f"{len(joints)} planned joints; at most {MAX_JOINTS} are planned")
         if len(set(joints)) != len(joints):
             raise TaskError(f"planned joints repeat a name: {', '.join(joints)}")
         idx = r.joint_indices(joints)  # TaskError on an unknown name
+        r.check_plannable(joints)
         object.__setattr__(self, "joints", joints)
         lo, hi = r.lower[idx], r.upper[idx]
 
@@ -119,7 +129,7 @@ class Task:
         if self.q_fixed is None:
             qf = r.default_q_fixed()
         else:
-            qf = r.check_q(self.q_fixed)
+            qf = r.follow_mimic(r.check_q(self.q_fixed))
             _check_limits(qf, r.lower, r.upper, r.joint_names, "q_fixed")
         qf.setflags(write=False)
         object.__setattr__(self, "q_fixed", qf)
@@ -137,6 +147,10 @@ class Task:
             k = v.t / self.dt
             if abs(k - round(k)) > _GRID_TOL:
                 raise TaskError(f"{what}: time is not on the dt = {self.dt:g} s grid")
+            if round(k) < 1:
+                raise TaskError(f"{what}: a via needs at least one step after the start (dt)")
+            if round(k) >= self.n_steps:
+                raise TaskError(f"{what}: a via needs at least one step before the goal (dt)")
             if round(k) <= last:
                 raise TaskError(f"{what}: via times must be strictly increasing")
             last = round(k)
@@ -156,6 +170,11 @@ class Task:
                 raise TaskError(f"{name} must be a positive number of seconds, got {value}")
             object.__setattr__(self, name, value)
         steps = self.duration / self.dt
+        if steps > MAX_STEPS:  # before anything is allocated: memory grows with the steps
+            raise TaskError(
+                f"duration {self.duration:g} s at dt = {self.dt:g} s is {steps:.3g} time steps; "
+                f"at most {MAX_STEPS} are planned: use a larger dt"
+            )
         if abs(steps - round(steps)) > _GRID_TOL or round(steps) < 2:
             raise TaskError(
                 f"duration {self.duration:g} s must be a whole number (>= 2) of dt = {self.dt:g} s"
@@ -242,12 +261,18 @@ def _resolve_points(
     A point is joint values (D numbers), a Cartesian position (3 numbers; with D == 3 only if
     `cartesian` is True) or an SE3. Cartesian points are solved by IK moving only `joints`,
     seeded from `seed` for the first one (default: the previous point, else `q_fixed`) and from
-    the previous point's solution afterwards.
+    the previous point's solution afterwards, `seed` then being the next posture tried (before
+    the neutral one, the middle of the limits and the random restarts of `Robot.ik`).
     """
     D = len(joints)
     idx = robot.joint_indices(joints)
     prev: np.ndarray | None = None
-    seed_full = None if seed is None else _seed_config(robot, idx, q_fixed, seed)
+    given = None
+    if seed is not None:  # its planned joints only: IK holds the others at q_fixed
+        given = q_fixed.copy()
+        given[idx] = _posture(robot, seed, "IK seed", joints, q_fixed)[idx]
+        given = robot.follow_mimic(given)
+    first = True
     out = []
     for label, value in points:
         if _is_pose(value):
@@ -273,12 +298,16 @@ def _resolve_points(
                     f"got {arr.size}{hint}"
                 )
             target = arr
-        if seed_full is not None:
-            start, seed_full = seed_full, None
+        start = prev if prev is not None else q_fixed
+        if given is None:
+            extra: tuple[np.ndarray, ...] = ()
+        elif first:
+            start, extra = given, (start,)
         else:
-            start = prev if prev is not None else q_fixed
+            extra = (given,)
+        first = False
         try:
-            q = robot.ik(target, start, rng, joints=joints)
+            q = robot.ik(target, start, rng, joints=joints, seeds=extra)
         except IKError as exc:
             raise IKError(f"{label}: {exc}") from None
         where = target.translation.copy() if _is_pose(target) else np.asarray(target, float)
@@ -287,17 +316,12 @@ def _resolve_points(
     return out
 
 
-def _seed_config(robot: Robot, idx: np.ndarray, q_fixed: np.ndarray, seed: object) -> np.ndarray:
-    arr = np.asarray(seed, dtype=float)
-    if arr.shape == (robot.nq,):
-        return robot.check_q(arr)
-    if arr.shape == (idx.size,) and np.isfinite(arr).all():
-        q = q_fixed.copy()
-        q[idx] = arr
-        return q
-    raise TaskError(
-        f"IK seed: expected {idx.size} planned or {robot.nq} joint values, got shape {arr.shape}"
-    )
+def _posture(robot: Robot, value: object, what: str, joints=None, base=None) -> np.ndarray:
+    """`Robot.posture`, its TaskError saying which argument was wrong."""
+    try:
+        return robot.posture(value, joints, base)
+    except TaskError as exc:
+        raise TaskError(f"{what}: {exc}") from None
 
 
 def via_pairs(
@@ -343,19 +367,20 @@ def make_task(
     `vias` is a list of (t, value) pairs (sorted by time here). A value of D = len(joints)
     numbers is joint values, of 3 numbers a position (m, world) solved by IK — when D == 3 only
     with `cartesian=True` (then every 3-value point is Cartesian); `cartesian=False` means joint
-    values only. An SE3 value is a full pose. `joints` defaults to all joints; `seed` (planned
-    or full q) seeds the first IK, `rng` (default seeded 0) the IK restarts.
+    values only. An SE3 value is a full pose. `joints` defaults to `robot.default_joints` (the
+    chain from the base to the frame); `q_fixed` holds the others: nq values or a {joint: value}
+    mapping over `default_q_fixed()`. `seed` (a posture: D planned or nq values, or a mapping)
+    seeds the first IK and is tried for every later one; `rng` (default seeded 0) drives the
+    IK restarts.
     """
     if isinstance(robot, str):
         robot = load_robot(robot)
-    joints = tuple(robot.joint_names if joints is None else joints)
     if isinstance(joints, str):
         joints = (joints,)
+    joints = tuple(robot.default_joints if joints is None else joints)
     robot.joint_indices(joints)  # unknown names fail here, before any IK
-    if q_fixed is None:
-        qf = robot.default_q_fixed()
-    else:
-        qf = robot.check_q(q_fixed)
+    robot.check_plannable(joints)
+    qf = robot.default_q_fixed() if q_fixed is None else _posture(robot, q_fixed, "q_fixed")
     rng = np.random.default_rng(0) if rng is None else rng
 
     pairs = []

@@ -1,12 +1,14 @@
 """Loading a robot (`load_robot`): a known name or any URDF file into a kinematics-only `Robot`.
 
 Resolves the built-in robots' files (`ur5` from example-robot-data, the generated ones from
-robots/ or their generator text), `package://` folders and the default end-effector frame, and
-turns Pinocchio's and urdfdom's parse failures into RobotError messages.
+robots/ or their generator text), `package://` folders, the default end-effector frame and
+planned joints (alts_pin/chains.py), the URDF's `<mimic>` tags, and turns Pinocchio's and
+urdfdom's parse failures into RobotError messages. Revolute, continuous and prismatic joints.
 """
 
 from __future__ import annotations
 
+import math
 import os
 import xml.etree.ElementTree as ET
 from collections.abc import Sequence
@@ -15,8 +17,9 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 
+from .chains import default_frame, frame_id_of, planned_joints
 from .errors import RobotError
-from .robot import Robot, c_stderr_captured, frame_id_of, urdfdom_reason
+from .robot import CONTINUOUS, Mimic, Robot, c_stderr_captured, urdfdom_reason
 from .urdfgen import GENERATORS
 
 __all__ = ["KNOWN_ROBOTS", "ROBOTS_DIR", "load_robot"]
@@ -35,25 +38,27 @@ def load_robot(
 ) -> Robot:
     """Load a known robot (`ur5`, `scara`, `planar10`) or any URDF file, kinematics only.
 
-    Default frame: `tool0` for ur5, `ee` for scara/planar10, and for another URDF the last link
-    (BODY frame) attached to the last joint of the kinematic chain. `package://` URIs resolve
-    against `package_dirs`, then the file's folder and its parents.
+    Default frame: `tool0` for ur5, `ee` for scara/planar10, and for another URDF the tool
+    point of its main chain (see alts_pin/chains.py). `package://` URIs resolve against
+    `package_dirs`, then the file's folder and its parents. Only a built-in name makes a
+    built-in robot (`Robot.builtin`), whatever a file's `<robot name>`.
     """
     extra = tuple(str(Path(d)) for d in (package_dirs or ()))
     key = str(name_or_path).lower() if isinstance(name_or_path, str) else None
     if key in KNOWN_ROBOTS:
+        frame = frame or KNOWN_ROBOTS[key]
         if key == "ur5":
             path, dirs = _ur5_urdf()
-            model = _build_from_file(path)
-            return _make_robot("ur5", model, frame or "tool0", path, (*extra, *dirs))
+            built = _build_from_file(path)
+            return _make_robot("ur5", built, frame, path, (*extra, *dirs), builtin=key)
         path = ROBOTS_DIR / f"{key}.urdf"
         if path.is_file():
-            model = _build_from_file(path)
-            return _make_robot(key, model, frame or "ee", path, (*extra, str(ROBOTS_DIR)))
+            built = _build_from_file(path)
+            return _make_robot(key, built, frame, path, (*extra, str(ROBOTS_DIR)), builtin=key)
         # Non-editable install: robots/ is not shipped, the generator text is the same model.
         xml = GENERATORS[key]()
-        model = _build_from_xml(xml, key)
-        return _make_robot(key, model, frame or "ee", None, extra, xml)
+        built = _build_from_xml(xml, key)
+        return _make_robot(key, built, frame, None, extra, xml, builtin=key)
 
     path = Path(name_or_path)
     text = str(name_or_path)
@@ -74,10 +79,10 @@ def load_robot(
     if not path.is_file():
         raise RobotError(f"not a URDF file (a folder?): {text}")
     path = path.resolve()
-    model = _build_from_file(path)
+    built = _build_from_file(path)
     parents = [str(p) for p in (path.parent, *list(path.parents)[1:3])]
-    name = model.name or path.stem
-    return _make_robot(name, model, frame or _last_frame(model), path, (*extra, *parents))
+    name = built[0].name or path.stem
+    return _make_robot(name, built, frame, path, (*extra, *parents))
 
 
 def _ur5_urdf() -> tuple[Path, tuple[str, ...]]:
@@ -101,7 +106,7 @@ def _ur5_urdf() -> tuple[Path, tuple[str, ...]]:
     )
 
 
-def _build_from_file(path: Path) -> pin.Model:
+def _build_from_file(path: Path) -> tuple[pin.Model, ET.Element]:
     try:
         root = ET.parse(path).getroot()
     except ET.ParseError as exc:
@@ -111,49 +116,88 @@ def _build_from_file(path: Path) -> pin.Model:
     _check_root(root, str(path))
     with c_stderr_captured() as log:
         try:
-            return pin.buildModelFromUrdf(str(path))
+            return pin.buildModelFromUrdf(str(path)), root
         except (ValueError, RuntimeError) as exc:
             error = exc
     raise RobotError(f"malformed URDF {path}: {urdfdom_reason(log) or error}")
 
 
-def _build_from_xml(xml: str, name: str) -> pin.Model:
-    _check_root(ET.fromstring(xml), name)
+def _build_from_xml(xml: str, name: str) -> tuple[pin.Model, ET.Element]:
+    root = ET.fromstring(xml)
+    _check_root(root, name)
     with c_stderr_captured() as log:
         try:
-            return pin.buildModelFromXML(xml)
+            return pin.buildModelFromXML(xml), root
         except (ValueError, RuntimeError) as exc:
             error = exc
     raise RobotError(f"malformed URDF for {name}: {urdfdom_reason(log) or error}")
 
 
+#: The most joints a URDF may have (a humanoid with hands has ~60); checked on the XML, before
+#: Pinocchio builds anything (model building and our chains grow quickly with the size).
+MAX_URDF_JOINTS = 300
+
+
 def _check_root(root: ET.Element, where: str) -> None:
+    """What Pinocchio and urdfdom accept silently but a plan cannot use: too many joints, a
+    zero joint axis, numbers that are not finite."""
     if root.tag != "robot":
         raise RobotError(f"malformed URDF {where}: root element is <{root.tag}>, expected <robot>")
+    joints = root.findall("joint")
+    if len(joints) > MAX_URDF_JOINTS:
+        raise RobotError(
+            f"URDF {where} has {len(joints)} joints; at most {MAX_URDF_JOINTS} are loaded"
+        )
+    for joint in joints:
+        name = joint.get("name", "?")
+        for tag, attr in (("origin", "xyz"), ("origin", "rpy"), ("axis", "xyz"), ("limit", None)):
+            for el in joint.findall(tag):
+                values = [el.get(attr)] if attr else list(el.attrib.values())
+                for text in filter(None, values):
+                    _check_numbers(text, f"URDF {where}: joint {name!r} <{tag}>")
+        axis = joint.find("axis")
+        if joint.get("type") in ("revolute", "continuous", "prismatic") and axis is not None:
+            try:
+                xyz = [float(x) for x in axis.get("xyz", "1 0 0").split()]
+            except ValueError:
+                xyz = []
+            if len(xyz) != 3 or not any(xyz):
+                raise RobotError(
+                    f"URDF {where}: joint {name!r} has axis {axis.get('xyz')!r}; an axis needs "
+                    "three numbers, not all zero"
+                )
+
+
+def _check_numbers(text: str, where: str) -> None:
+    try:
+        values = [float(x) for x in text.split()]
+    except ValueError:
+        return  # not numbers (e.g. an effort name): urdfdom says what it thinks of them
+    if not all(math.isfinite(v) and abs(v) < 1e12 for v in values):
+        raise RobotError(f"{where} has {text!r}: every number must be finite (and below 1e12)")
 
 
 def _make_robot(
     name: str,
-    model: pin.Model,
-    frame: str,
+    built: tuple[pin.Model, ET.Element],
+    frame: str | None,
     path: Path | None,
     package_dirs: tuple[str, ...],
     xml: str | None = None,
+    builtin: str | None = None,
 ) -> Robot:
-    if model.nq != model.nv:
-        kinds = sorted({j.shortname() for j in model.joints if j.nq != j.nv})
-        raise RobotError(
-            f"{name}: nq = {model.nq} but nv = {model.nv} ({', '.join(kinds)}); continuous, "
-            "spherical, planar and floating joints are not supported: use bounded revolute or "
-            "prismatic joints"
-        )
-    if model.nq == 0:
-        raise RobotError(f"{name}: the URDF has no movable joint")
-    names: list[str] = []
-    for jid in range(1, model.njoints):
-        joint, jname = model.joints[jid], model.names[jid]
-        names += [jname] if joint.nq == 1 else [f"{jname}[{i}]" for i in range(joint.nq)]
+    model, root = built
+    _check_joints(model, name)
+    mimic = _mimic(root, model, name)
+    followers = {m.joint for m in mimic}
+    frame = frame or default_frame(model, followers)
     fid = frame_id_of(model, frame, name)
+    joints = list(model.joints)[1:]
+    continuous = np.array([j.shortname() in CONTINUOUS for j in joints], dtype=bool)
+    idx_q = np.array([j.idx_q for j in joints], dtype=int)
+    # Per joint; a continuous joint (cos, sin in Pinocchio's q) is an angle without limits.
+    lower = np.where(continuous, -np.inf, np.asarray(model.lowerPositionLimit, float)[idx_q])
+    upper = np.where(continuous, np.inf, np.asarray(model.upperPositionLimit, float)[idx_q])
     return Robot(
         name=name,
         model=model,
@@ -162,18 +206,68 @@ def _make_robot(
         frame_id=fid,
         urdf_path=path,
         package_dirs=tuple(dict.fromkeys(package_dirs)),  # dedupe, keep order
-        joint_names=tuple(names),
-        lower=np.array(model.lowerPositionLimit, dtype=float),
-        upper=np.array(model.upperPositionLimit, dtype=float),
+        joint_names=tuple(model.names[1:]),
+        lower=lower,
+        upper=upper,
         velocity_limit=np.array(model.velocityLimit, dtype=float),
         urdf_xml=xml,
+        builtin=builtin,
+        mimic=mimic,
+        default_joints=planned_joints(model, fid, followers),
     )
 
 
-def _last_frame(model: pin.Model) -> str:
-    """Name of the last BODY frame attached to the last joint (the tip of the last chain)."""
-    last = model.njoints - 1
-    bodies = [
-        f.name for f in model.frames if f.type == pin.FrameType.BODY and f.parentJoint == last
+def _check_joints(model: pin.Model, name: str) -> None:
+    """RobotError naming the joints that are not revolute, continuous or prismatic."""
+    if model.nq == 0:
+        raise RobotError(f"{name}: the URDF has no movable joint")
+    bad = [
+        f"{model.names[j]} ({model.joints[j].shortname()})"
+        for j in range(1, model.njoints)
+        if model.joints[j].nv != 1
+        or (model.joints[j].nq != 1 and model.joints[j].shortname() not in CONTINUOUS)
     ]
-    return bodies[-1] if bodies else model.frames[len(model.frames) - 1].name
+    if bad:
+        raise RobotError(
+            f"{name}: joint{'s' * (len(bad) > 1)} {', '.join(bad)} not supported: only "
+            "revolute, continuous and prismatic joints are (spherical, planar and floating "
+            f"joints are not); make {'them' if len(bad) > 1 else 'it'} fixed or remove "
+            f"{'them' if len(bad) > 1 else 'it'} from the URDF"
+        )
+
+
+def _mimic(root: ET.Element, model: pin.Model, name: str) -> tuple[Mimic, ...]:
+    """The URDF's `<mimic>` tags, each joint following an independent master."""
+    raw: dict[str, tuple[str, float, float]] = {}
+    for el in root.iter("joint"):
+        tag = el.find("mimic")
+        if tag is None or el.get("name") not in model.names:
+            continue  # not a movable joint of the model (a fixed joint cannot move)
+        joint = el.get("name")
+        try:
+            mul = float(tag.get("multiplier", "1"))
+            off = float(tag.get("offset", "0"))
+        except ValueError:
+            raise RobotError(f"{name}: joint {joint!r} has a non-numeric <mimic>") from None
+        master = tag.get("joint")
+        if (
+            master not in model.names
+            or master == "universe"
+            or not (np.isfinite(mul) and np.isfinite(off))
+        ):
+            raise RobotError(
+                f"{name}: joint {joint!r} mimics {master!r}, which is not a movable joint of "
+                "the URDF (or its multiplier/offset is not finite)"
+            )
+        raw[joint] = (master, mul, off)
+    out = []
+    for joint, (master, mul, off) in raw.items():
+        seen = {joint}
+        while master in raw:  # a mimic of a mimic: compose down to an independent master
+            if master in seen:
+                raise RobotError(f"{name}: <mimic> joints form a cycle through {joint!r}")
+            seen.add(master)
+            up, m2, o2 = raw[master]
+            master, mul, off = up, mul * m2, mul * o2 + off
+        out.append(Mimic(joint, master, mul, off))
+    return tuple(out)

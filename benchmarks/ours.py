@@ -11,6 +11,7 @@ import numpy as np
 from threadpoolctl import threadpool_limits
 
 from alts_pin.core import cost as cost_mod
+from alts_pin.core import pi2
 from alts_pin.core.alts import Problem, Space, evaluate, learn
 from alts_pin.core.config import Config
 from alts_pin.core.dmp import DMP, demo_derivatives, fit_weights, minimum_jerk, target_forcing
@@ -36,7 +37,7 @@ def synthetic(n_steps: int, n_joints: int, seed: int = 0):
 
 def loop_integrate(dmp: DMP, x0: np.ndarray, g: np.ndarray, f: np.ndarray) -> np.ndarray:
     """Semi-implicit Euler as a Python loop over time, vectorized over K × D (the prototype's
-    design, kept as the reference the IIR filter replaced)."""
+    design, kept as the reference the batched integrator replaced)."""
     q = np.empty_like(f)
     x, v = np.broadcast_to(x0, f.shape[:-1]).astype(float), np.zeros(f.shape[:-1])
     q[..., 0] = x
@@ -49,9 +50,10 @@ def loop_integrate(dmp: DMP, x0: np.ndarray, g: np.ndarray, f: np.ndarray) -> np
 
 
 ROLLOUT_KINDS = {
-    "integrate": "ours DMP.integrate (IIR filter), forcing given",
+    "integrate": "ours DMP.integrate (blocked impulse response), forcing given",
     "weights": "ours weights -> trajectory (G·w, integrate)",
     "evaluate": "ours core.alts.evaluate (integrate + eq. 31 cost)",
+    "response": "ours the learner's rollouts (linear response + eq. 31)",
     "loop": "ours numpy time loop over K×D (old prototype)",
 }
 
@@ -61,21 +63,42 @@ def rollout_cases(ks: tuple[int, ...], n_steps: int = 500, n_joints: int = 6) ->
     dmp, problem, basis, w = synthetic(n_steps, n_joints)
     space = Space.of(dmp, basis, dual=True)
     rng = np.random.default_rng(1)
-    x0, g, scale = problem.x0, problem.goal, problem.scale[:, None]
+    x0, g, scale = problem.x0, problem.goal, problem.scale
+    resp, gw, x, eps_of = _learner(dmp, space, problem, w)
     cases = {}
     for k in ks:
         W = w[None] + rng.normal(0.0, 0.1, (k, *w.shape))  # K perturbed weight sets
         phi = np.einsum("dtp,kdp->kdt", space.rows, W)
-        f = dmp.h * phi * scale
+        f = dmp.forcing(phi, scale)
 
         def weights(W=W):
-            dmp.integrate(x0, g, dmp.h * np.einsum("dtp,kdp->kdt", space.rows, W) * scale)
+            dmp.integrate(x0, g, dmp.forcing(np.einsum("dtp,kdp->kdt", space.rows, W), scale))
 
         cases["integrate", k] = lambda f=f: dmp.integrate(x0, g, f)
         cases["weights", k] = weights
         cases["evaluate", k] = lambda phi=phi: evaluate(dmp, space, problem, phi)
+        eps = eps_of(k)
+        cases["response", k] = lambda eps=eps: _noisy(space, resp, gw, x, eps)
         cases["loop", k] = lambda f=f: loop_integrate(dmp, x0, g, f)
     return cases
+
+
+def _learner(dmp, space, problem, w):
+    """What `core.alts.learn` holds per basis: its `Response`, the policy's φ and columns, and
+    a sampler of ε for a batch of K."""
+    from alts_pin.core.response import Response
+
+    resp = Response.of(dmp, space, problem, dmp.transient())
+    gw, x, _ = resp.policy(space, w)
+    sigma = pi2.sigma_for(resp.rms, 10.0)
+    rng = np.random.default_rng(2)
+    return resp, gw, x, lambda k: pi2.sample(rng, k, sigma, space.n_explore)
+
+
+def _noisy(space, resp, gw, x, eps):
+    """K noisy rollouts as the learner makes and prices them: φ = G w + δφ, eq. (31) per step."""
+    phi = gw[None] + pi2.perturbation(space.rows, eps, explore_t=space.explore_t)
+    return resp.noisy(phi, x, eps)
 
 
 # --- the amortized PI² update on the UR5 paper task -------------------------------------------
@@ -89,10 +112,11 @@ def ur5_task():
     return paper_task(alts_pin.load_robot("ur5"), via=(1.5,))
 
 
-def methods() -> list[str]:
+def methods(solver: str | None = None) -> list[str]:
+    """The planner's methods; with `solver`, those that find w that way ("pi2": by rollouts)."""
     from alts_pin.planner import METHODS
 
-    return list(METHODS)
+    return [m for m, x in METHODS.items() if solver in (None, getattr(x, "solver", "pi2"))]
 
 
 def plan_once(task, method: str, updates: int) -> dict:

@@ -113,7 +113,8 @@ def print_rollouts(res: dict) -> None:
 # --- 2. the amortized update ---------------------------------------------------------------------
 def section_updates(s: dict) -> dict:
     task = ours.ur5_task()
-    return ours.update_rounds(task, ours.methods(), s["update_us"], s["repeats"])
+    # the exact methods spend no rollout: no PI² update to time
+    return ours.update_rounds(task, ours.methods("pi2"), s["update_us"], s["repeats"])
 
 
 def print_updates(res: dict, s: dict, eval_us: float) -> None:

@@ -49,8 +49,9 @@ def test_rollout_rows(bench):
 def test_update_rows(bench):
     text, data = bench
     assert "2. A whole PI² update" in text
-    assert set(data["update"]) == set(METHODS)
-    for m in METHODS:
+    pi2 = [m for m, x in METHODS.items() if x.solver == "pi2"]  # the exact ones have no update
+    assert set(data["update"]) == set(pi2)
+    for m in pi2:
         # a difference of two short plans: finite, its sign is noise in a smoke run
         assert _finite(data["update"][m]["us_rollout"])
         assert any(line.startswith(m + " ") for line in text.splitlines())

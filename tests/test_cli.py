@@ -225,6 +225,42 @@ def test_plan_prints_a_summary_and_writes_json(tmp_path, capfd):
     raw = json.loads(out.read_text())
     assert raw["method"] == "ilwr-pi2" and raw["config"]["anneal"] == 0.1
     assert raw["config"]["updates"] == 15 and len(raw["history"]) == 15
+    assert re.search(
+        r"^cost \d\.\d+e\d+ = \d+\.\d\d× the optimum of its basis \(\d\.\d+e\d+; --method "
+        r"ilwr-exact reaches it\); that basis is within \d\.?\d* % of any DMP trajectory$",
+        text,
+        re.M,
+    ), text
+    assert raw["optimality"]["optimum"] <= raw["cost"]["total"]
+    # `show` prints the same summary, certificate included; a file from before it has none
+    assert main(["show", str(out)]) == 0
+    shown = capfd.readouterr().out
+    assert "the optimum of its basis" in shown and "ilwr-pi2, seed 0: 15 updates" in shown
+    del raw["optimality"]
+    old = tmp_path / "old.json"
+    old.write_text(json.dumps(raw))
+    assert main(["show", str(old)]) == 0
+    shown = capfd.readouterr().out
+    assert "optimum" not in shown and "via at 1.50 s" in shown
+
+
+def test_plan_ilwr_exact_is_its_optimum(tmp_path, capfd):
+    out = tmp_path / "r.json"
+    argv = ["plan", "--urdf", "scara", "--via", "1.5", "--method", "ilwr-exact", "--json", str(out)]
+    assert main(argv) == 0
+    text = capfd.readouterr().out
+    assert "ilwr-exact, seed 0: weights solved exactly, no rollouts;" in text
+    assert re.search(r"ms certificate\)", text)
+    assert re.search(
+        r"^cost \d\.\d+e\d+ = the optimum of its basis; that basis is within 0\.0\d+ % of any "
+        r"DMP trajectory$",
+        text,
+        re.M,
+    ), text
+    raw = json.loads(out.read_text())
+    o = raw["optimality"]
+    assert abs(raw["cost"]["total"] / o["optimum"] - 1) <= 1e-9 and o["basis_gap"] <= 5e-3
+    assert raw["rollouts"] == 0 and raw["history"] == []
 
 
 @pytest.mark.parametrize(

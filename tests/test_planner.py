@@ -7,7 +7,7 @@ import pytest
 
 from alts_pin import load_robot, paper_task
 from alts_pin.errors import ConfigError, TaskError
-from alts_pin.planner import plan
+from alts_pin.planner import METHODS, plan
 from alts_pin.result import Result
 
 
@@ -57,6 +57,7 @@ def test_same_seed_gives_bitwise_the_same_result(scara):
     da, db = a.to_dict(), b.to_dict()
     for d in (da, db):
         d.pop("timing")
+        d["optimality"].pop("seconds")
     assert da == db
     assert not np.array_equal(a.q, c.q)
 
@@ -102,7 +103,7 @@ def test_result_json_round_trip_and_fields(scara, tmp_path):
 
 def test_every_method_runs_and_the_q_grid_is_semi_implicit_euler(scara):
     task = paper_task(scara, via=(1.5,))
-    for method in ("lwr-pi2", "ilwr-pi2", "ilwr-pi2-restart", "alts"):
+    for method in METHODS:
         res = plan(task, method, seed=0, updates=20)
         np.testing.assert_allclose(np.diff(res.q, axis=0), res.dt * res.qd[1:], atol=1e-12)
         np.testing.assert_allclose(np.diff(res.qd, axis=0), res.dt * res.qdd[:-1], atol=1e-9)
@@ -155,10 +156,61 @@ def test_a_joint_that_cannot_reach_its_via_is_reported_and_goal_scaling_off_fixe
         scara, [0.0, 0.0, 0.0], [0.5, 0.5, 0.0], [(1.5, [0.1, 0.2, 0.3])], joints=("q1", "q2", "q3")
     )
     res = plan(task, "ilwr-pi2", seed=0)
-    assert len(res.warnings) == 1 and "q3" in res.warnings[0]
+    assert len(res.warnings) == 2 and "q3" in res.warnings[0] and not res.ok
     assert "goal_scaling=False" in res.warnings[0]
+    assert res.warnings[1].startswith("via at 1.5 s missed by 3.00e-01 rad")
     assert abs(res.q[150, 2]) < 1e-12  # no forcing at all on q3: it stays put
     fixed = plan(task, "ilwr-pi2", seed=0, goal_scaling=False)
-    assert fixed.warnings == []
+    assert fixed.warnings == [] and fixed.ok
     assert np.abs(fixed.q[150] - [0.1, 0.2, 0.3]).max() < 2e-3
     assert np.abs(fixed.q[-1] - task.goal).max() < 1e-3
+
+
+@pytest.mark.parametrize("robot", ["scara", "planar10", "ur5"])
+def test_every_result_carries_a_certificate_below_its_cost(robot):
+    task = paper_task(robot, via=(1.5,))
+    for name, method in METHODS.items():
+        res = plan(task, name, seed=0, updates=30)
+        o = res.optimality
+        assert o is not None, name
+        # an exact method's cost is its optimum up to rounding; no method goes below it
+        assert o.optimum <= res.cost.total * (1 + 1e-9), name
+        assert o.bound <= o.optimum, name
+        assert res.timing["certificate_s"] == o.seconds
+        if method.solver == "exact":
+            assert res.rollouts == 0 and res.history == [], name
+            assert abs(o.optimizer_gap) <= 1e-9, name
+        else:
+            assert o.optimizer_gap > 0, name
+
+
+def test_ilwr_exact_on_scara_is_its_optimum_and_passes_the_via(scara):
+    res = plan(paper_task(scara, via=(1.5,)), "ilwr-exact", seed=0)
+    o = res.optimality
+    assert res.cost.total == pytest.approx(o.optimum, rel=1e-9)
+    assert 0 < o.basis_gap <= 5e-3
+    # eq. (31)'s own optimum stops 1.1e-4 rad short of the via (its weight 1e10 against the
+    # acceleration's); the any-trajectory bound's trajectory misses it by as much
+    assert o.via_error <= 2e-4
+    assert res.errors.vias[0].joint_rad == pytest.approx(o.via_error, rel=1e-6)
+    assert np.abs(res.q[-1] - res.goal).max() <= 1e-3
+    assert res.cost.initial > res.cost.total  # the LfD policy is the starting point reported
+
+
+def test_alts_exact_is_never_above_ilwr_exact(scara, tmp_path):
+    gaps = {}
+    for two_via in (False, True):
+        task = paper_task(scara, via=None if two_via else (1.5,), two_via=two_via)
+        for basis in (4, 10):
+            a = plan(task, "alts-exact", seed=0, basis=basis)
+            i = plan(task, "ilwr-exact", seed=0, basis=basis)
+            assert a.optimality.optimum <= i.optimality.optimum * (1 + 1e-12), (two_via, basis)
+            assert a.cost.total == pytest.approx(a.optimality.optimum, rel=1e-9)
+            assert a.bases, "the proposals are recorded"
+            back = Result.from_json(a.to_json(tmp_path / "a.json"))
+            assert [b.kept for b in back.bases] == [b.kept for b in a.bases]
+            assert back.optimality == a.optimality
+            gaps[two_via, basis] = (i.optimality.basis_gap, a.optimality.basis_gap)
+    # Γ = 4 on two vias: the searched basis is several times closer to any DMP's optimum
+    uniform, searched = gaps[True, 4]
+    assert uniform > 0.03 and searched < 0.3 * uniform, gaps

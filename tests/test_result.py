@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 import alts_pin as ap
-from alts_pin.result import Cost, Errors, HistoryEntry, Result
+from alts_pin.result import Cost, Errors, HistoryEntry, Optimality, Result
 
 
 @pytest.fixture(scope="module")
@@ -36,18 +36,52 @@ def test_json_round_trip_keeps_every_value_and_the_layout(result, tmp_path):
         "robot", "frame", "joint_names", "method", "seed", "config", "dt", "duration", "t", "q",
         "qd", "qdd", "start", "goal", "vias", "ee_path", "cost", "errors", "history", "basis",
         "bases", "demo", "q_initial", "rollouts", "timing", "versions", "urdf", "warnings",
+        "optimality", "limits", "ok", "urdf_sha256",
     ]  # fmt: skip
+    assert isinstance(raw["ok"], bool) and raw["limits"]["joints"][0]["joint"] == "q1"
     assert list(raw["cost"]) == ["total", "terms", "initial"]
+    assert list(raw["optimality"]) == [
+        "optimum", "basis_term", "bound", "optimizer_gap", "basis_gap", "via_error", "seconds",
+    ]  # fmt: skip
     assert list(raw["history"][0]) == ["update", "cost", "rollouts", "basis_changed", "basis_event"]
     assert list(raw["bases"][0]) == [
         "update", "centers", "widths", "cost_before", "cost_after", "kept",
     ]  # fmt: skip
     back = Result.from_json(path)
     assert back.cost == result.cost and back.errors == result.errors
+    assert back.optimality == result.optimality
     assert back.history == result.history
     np.testing.assert_array_equal(back.q, result.q)
     np.testing.assert_array_equal(back.bases[0].widths, result.bases[0].widths)
     assert back.to_dict() == raw
+
+
+@pytest.mark.parametrize("how", ["absent", "null"])
+def test_a_file_from_before_the_certificate_still_reads(result, tmp_path, how):
+    d = json.loads(json.dumps(result.to_dict()))
+    if how == "absent":
+        del d["optimality"]
+    else:
+        d["optimality"] = None
+    path = tmp_path / "old.json"
+    path.write_text(json.dumps(d))
+    back = Result.from_json(path)
+    assert back.optimality is None
+    np.testing.assert_array_equal(back.q, result.q)
+    assert back.to_dict()["optimality"] is None  # written back as null, the other keys as read
+    assert {k: v for k, v in back.to_dict().items() if k != "optimality"} == {
+        k: v for k, v in d.items() if k != "optimality"
+    }
+
+
+def test_the_certificate_is_typed_and_consistent(result):
+    o = result.optimality
+    assert isinstance(o, Optimality) and o["optimum"] == o.optimum
+    assert o.bound <= o.optimum <= result.cost.total
+    assert o.optimizer_gap == pytest.approx(result.cost.total / o.optimum - 1, rel=1e-12)
+    assert o.basis_gap == pytest.approx(o.optimum / o.bound - 1, rel=1e-12)
+    assert o.basis_term == pytest.approx(result.cost.terms["basis"], rel=1e-12)  # same basis
+    assert result.timing["certificate_s"] == o.seconds > 0
 
 
 def _damage(d: dict, where: str, value: object) -> dict:
@@ -80,6 +114,9 @@ def _damage(d: dict, where: str, value: object) -> dict:
         ("ee_path", [[0.0, 0.0]], "ee_path must have shape"),
         ("basis.widths", [[1.0]], "basis.widths must have shape (3 × 10)"),
         ("vias.0.q", [0.0, "a", 0.0], "vias[0].q must be an array of numbers"),
+        ("optimality", [1.0], "optimality must be a JSON object, got a list"),
+        ("optimality.bound", KeyError, "optimality lacks 'bound'"),
+        ("optimality.basis_gap", "0.1", "optimality.basis_gap must be a number"),
     ],
 )
 def test_damaged_results_name_the_file_and_the_field(result, tmp_path, where, value, message):

@@ -5,6 +5,7 @@ import math
 import numpy as np
 import pinocchio as pin
 import pytest
+from _robots import erd_urdf_path
 
 from alts_pin import IKError, TaskError, load_robot
 
@@ -160,3 +161,188 @@ def test_visual_model_is_lazy_and_cached(robots):
     assert "visual_model" not in r.__dict__
     v = r.visual_model
     assert v.ngeoms > 0 and r.visual_model is v
+
+
+# ---- arms that are not ours: example-robot-data's URDFs (shipped with the package) ------
+ARM = tuple(f"panda_joint{k}" for k in range(1, 8))
+
+
+@pytest.fixture(scope="module")
+def panda():
+    return load_robot(erd_urdf_path("panda"))
+
+
+@pytest.fixture(scope="module")
+def kinova():
+    return load_robot(erd_urdf_path("kinova"))
+
+
+def test_panda_defaults_are_the_hand_tcp_and_the_arm(panda):
+    assert panda.frame == "panda_hand_tcp" and panda.builtin is None
+    assert panda.default_joints == ARM
+    # One value per URDF joint, the mimic finger included: Pinocchio's q is the same here.
+    assert panda.nq == panda.model.nq == 9
+    assert panda.joint_names[7:] == ("panda_finger_joint1", "panda_finger_joint2")
+    assert [(m.joint, m.master, m.multiplier, m.offset) for m in panda.mimic] == [
+        ("panda_finger_joint2", "panda_finger_joint1", 1.0, 0.0)
+    ]
+    assert panda.free_joints == (*ARM, "panda_finger_joint1")
+
+
+def test_panda_reaches_a_reachable_point_with_the_fingers_held(panda):
+    held = panda.posture({"panda_finger_joint1": 0.02})
+    q = panda.ik([0.3, 0.0, 0.5], held, joints=panda.default_joints)
+    assert np.linalg.norm(panda.position(q) - [0.3, 0.0, 0.5]) < 1e-6
+    assert q[7] == q[8] == 0.02  # the fingers stayed where they were held
+    assert np.all(q >= panda.lower) and np.all(q <= panda.upper)
+
+
+def test_mimic_finger_follows_its_master(panda):
+    q = panda.full_configurations(["panda_finger_joint1"], [0.03])
+    assert q[8] == 0.03  # finger 2 mimics finger 1 (multiplier 1, offset 0)
+    left = panda.frame_placement("panda_leftfinger", q).translation
+    right = panda.frame_placement("panda_rightfinger", q).translation
+    assert np.linalg.norm(left - right) == pytest.approx(0.06, abs=1e-9)
+    # A value given for the mimic joint itself is overridden by its master's.
+    bad = q.copy()
+    bad[8] = 0.0
+    assert panda.fk(bad).translation == pytest.approx(panda.fk(q).translation, abs=0)
+    assert panda.frame_placement("panda_rightfinger", bad).translation == pytest.approx(right)
+    with pytest.raises(TaskError, match=r"mimics 'panda_finger_joint1'.*plan"):
+        panda.ik([0.3, 0, 0.5], joints=["panda_finger_joint2"])
+
+
+def test_mimic_counts_in_the_masters_jacobian_column_and_ik():
+    finger = load_robot(erd_urdf_path("panda"), frame="panda_rightfinger")
+    q = finger.posture({"panda_finger_joint1": 0.01})
+    J = finger.jacobian(q)
+    k = finger.joint_names.index("panda_finger_joint1")
+    h = 1e-6
+    dq = np.zeros(finger.nq)
+    dq[k] = h
+    fd = (finger.position(q + dq) - finger.position(q - dq)) / (2 * h)
+    assert np.abs(J[:3, k] - fd).max() < 1e-8 and np.linalg.norm(fd) == pytest.approx(1.0)
+    assert np.all(J[:, k + 1] == 0)  # the mimic joint has no motion of its own
+    # IK moving the master alone moves the mimic finger to the target.
+    target = finger.position(finger.posture({"panda_finger_joint1": 0.035}))
+    sol = finger.ik(target, q, joints=["panda_finger_joint1"])
+    assert sol[k] == pytest.approx(0.035, abs=1e-8) and sol[k + 1] == sol[k]
+
+
+MIMIC_ARM = """<robot name="mimic3">
+  <link name="base"/><link name="l1"/><link name="l2"/><link name="l3"/><link name="tool"/>
+  <joint name="j1" type="revolute"><parent link="base"/><child link="l1"/>
+    <axis xyz="0 0 1"/><limit lower="-3" upper="3" effort="1" velocity="1"/></joint>
+  <joint name="j2" type="revolute"><parent link="l1"/><child link="l2"/>
+    <origin xyz="0.2 0 0"/><axis xyz="0 0 1"/><limit lower="-3" upper="3" effort="1" velocity="1"/>
+  </joint>
+  <joint name="j3" type="revolute"><parent link="l2"/><child link="l3"/>
+    <origin xyz="0.2 0 0"/><axis xyz="0 0 1"/><limit lower="-3" upper="3" effort="1" velocity="1"/>
+    <mimic joint="j2" multiplier="-0.5" offset="0.1"/></joint>
+  <joint name="tip" type="fixed"><parent link="l3"/><child link="tool"/>
+    <origin xyz="0.1 0 0"/></joint>
+</robot>
+"""
+
+
+def test_a_joint_that_mimics_another_inside_the_arm(tmp_path):
+    p = tmp_path / "mimic3.urdf"
+    p.write_text(MIMIC_ARM)
+    r = load_robot(p)
+    assert (r.frame, r.default_joints) == ("tool", ("j1", "j2"))  # j3 follows j2: not planned
+    q = r.full_configurations(["j1", "j2"], [0.3, 0.8])
+    assert q[2] == pytest.approx(-0.5 * 0.8 + 0.1)
+    a1, a2, a3 = 0.3, 0.3 + 0.8, 0.3 + 0.8 + q[2]
+    expected = [
+        0.2 * math.cos(a1) + 0.2 * math.cos(a2) + 0.1 * math.cos(a3),
+        0.2 * math.sin(a1) + 0.2 * math.sin(a2) + 0.1 * math.sin(a3),
+        0.0,
+    ]
+    assert r.position(q) == pytest.approx(expected, abs=1e-12)
+    sol = r.ik(r.position(q) + np.array([0.01, -0.02, 0]), q)
+    assert sol[2] == pytest.approx(-0.5 * sol[1] + 0.1, abs=1e-15)
+    assert np.linalg.norm(r.position(sol) - r.position(q) - [0.01, -0.02, 0]) < 1e-6
+
+
+def test_kinova_continuous_joints_are_angles(kinova):
+    r = kinova
+    assert r.model.nq == 9 and r.nq == 6  # three continuous joints: (cos, sin) in Pinocchio
+    cont = [n for n, c in zip(r.joint_names, r.continuous, strict=True) if c]
+    assert cont == ["j2s6s200_joint_1", "j2s6s200_joint_4", "j2s6s200_joint_6"]
+    assert np.all(np.isinf(r.lower[r.continuous])) and np.all(r.revolute)
+    assert r.default_joints == r.joint_names and r.frame == "j2s6s200_end_effector"
+    q = r.random_q(np.random.default_rng(0))
+    qm = r.model_q(q)
+    assert qm.shape == (9,) and r.angles(qm) == pytest.approx(q, abs=1e-12)
+    pin.framesForwardKinematics(r.model, r.data, qm)
+    assert r.position(q) == pytest.approx(r.data.oMf[r.frame_id].translation, abs=1e-15)
+    # A continuous joint's angle is a plain angle: 2π later, the same place.
+    turned = q + 2 * math.pi * r.continuous
+    assert r.position(turned) == pytest.approx(r.position(q), abs=1e-12)
+    J = r.jacobian(q)
+    h = 1e-6
+    for k in range(r.nq):
+        dq = np.zeros(r.nq)
+        dq[k] = h
+        fd = (r.position(q + dq) - r.position(q - dq)) / (2 * h)
+        assert np.abs(J[:3, k] - fd).max() < 1e-7
+    sol = r.ik(r.position(q), rng=np.random.default_rng(1))
+    assert np.linalg.norm(r.position(sol) - r.position(q)) < 1e-6
+
+
+def test_continuous_joints_off_the_chain_are_held():
+    tiago = load_robot(erd_urdf_path("tiago"))
+    wheels = ["wheel_left_joint", "wheel_right_joint"]
+    assert tiago.continuous[tiago.joint_indices(wheels)].all()
+    assert tiago.default_joints[0] == "torso_lift_joint" and len(tiago.default_joints) == 8
+    assert not set(wheels) & set(tiago.default_joints)
+    assert tiago.frame == "hand_tool_link"
+
+
+def test_a_name_shared_by_a_link_and_a_joint_is_the_link():
+    z1 = load_robot(erd_urdf_path("z1"), frame="gripperStator")
+    assert z1.model.frames[z1.frame_id].type == pin.FrameType.BODY
+    assert load_robot(erd_urdf_path("z1")).frame == "gripperStator"  # the default, too
+    p = z1.frame_placement("gripperStator", np.zeros(z1.nq))
+    assert np.allclose(p.translation, z1.position(np.zeros(z1.nq)))
+
+
+# ---- IK: seeds and failures --------------------------------------------------------------
+def test_ik_tries_the_given_seeds_after_its_start(robots):
+    r = robots["scara"]
+    # From the stretched arm (q = 0) a point straight inwards gives no gradient: DLS stalls.
+    target = [0.0, 0.15, 0.1]
+    with pytest.raises(IKError, match=r"within the .* mm its chain reaches"):
+        r.ik(target, np.zeros(4), restarts=0)
+    sol = r.ik(target, np.zeros(4), restarts=0, seeds=[(0.0, 1.0, 0.0, 0.0)])
+    assert np.linalg.norm(r.position(sol) - target) < 1e-6
+
+
+def test_ik_starts_from_the_seed_the_postures_neutral_middle_then_random(tmp_path, monkeypatch):
+    import alts_pin.ik as ik_mod
+
+    p = tmp_path / "mimic3.urdf"
+    p.write_text(MIMIC_ARM.replace('lower="-3" upper="3"', 'lower="0.5" upper="3"', 2))
+    r = load_robot(p)
+    assert r.neutral()[:2] == pytest.approx([0.5, 0.5])  # 0 clipped into the limits
+    assert r.middle()[:2] == pytest.approx([1.75, 1.75])
+    starts = []
+
+    def stall(robot, q, *args):  # record each start, never converge
+        starts.append(q[:2].copy())
+        return q
+
+    monkeypatch.setattr(ik_mod, "_dls", stall)
+    with pytest.raises(IKError, match="best of 6 attempts"):
+        r.ik([0.1, 0.1, 0.0], [1.0, 1.0, 0.0], seeds=[[2.0, 2.5, 0.0]], restarts=2)
+    assert np.allclose(starts[:4], [[1, 1], [2, 2.5], [0.5, 0.5], [1.75, 1.75]])
+    assert len(starts) == 6 and all(0.5 <= x <= 3 for s in starts[4:] for x in s)
+
+
+def test_ik_failure_says_outside_the_workspace_or_within_limits(robots):
+    r = robots["scara"]
+    with pytest.raises(IKError, match=r"outside the workspace: 1000\.0 mm from q1, farther "):
+        r.ik([1.0, 0.0, 0.1], restarts=3)
+    # q1 alone sweeps a circle of 200 mm: a point 150 mm from the axis is within its reach.
+    with pytest.raises(IKError, match="no configuration within the joint limits reaches"):
+        r.ik([0.0, 0.15, 0.1], joints=["q1"], restarts=3)

@@ -1,9 +1,18 @@
-"""Refactoring moved no number: plans are bitwise those of the commit before the move.
+"""Refactoring moves no number: plans are bitwise those recorded in tests/data/plan_hashes.json.
 
-tests/data/plan_hashes.json holds the SHA-256 of q and qd (float64, C order) of each paper
-robot's one-via task (via 1.5 s) planned with each method at seed 0 and default options,
-recorded on commit 42fc80a (before issue 8's move into the paper wing and typed results).
-A change that is meant to move results must re-record them and say why in its commit.
+The file holds the SHA-256 of q and qd (float64, C order) of each paper robot's one-via task
+(via 1.5 s) planned with each of the four methods of RECORDED at seed 0 and default options.
+A change that is meant to move results re-records it (`.venv/bin/python tests/test_unchanged.py
+--record`) and says here and in its commit why. Records:
+
+- 42fc80a: before issue 8's move into the paper wing and typed results (bitwise kept by it).
+- issue 9 (lean PI² loop, rollouts as a linear response, blocked integrator without
+  scipy.signal, k-means and EM in numpy): the same plans to rounding — final costs within
+  1.7e-11 relative of 42fc80a's, every basis kept/reverted as before — but not bitwise: the
+  rollouts are sums in another order (docs/performance.md).
+- issue 10 item 4 (the forcing gated once, f = h·B̄·w·(g − x0), as documented; the rollouts
+  had applied h twice): every iLWR plan moves (ilwr-pi2 SCARA 3.52e6 → 3.58e6, UR5 1.01e7 →
+  1.07e7, ALTS UR5 1.21e7 → 1.26e7); LWR (h ≡ 1) keeps its bits.
 """
 
 import hashlib
@@ -15,7 +24,10 @@ import pytest
 
 import alts_pin as ap
 
-HASHES = json.loads((Path(__file__).parent / "data" / "plan_hashes.json").read_text())
+PATH = Path(__file__).parent / "data" / "plan_hashes.json"
+HASHES = json.loads(PATH.read_text())
+ROBOTS = ("scara", "planar10", "ur5")
+RECORDED = ("lwr-pi2", "ilwr-pi2", "ilwr-pi2-restart", "alts")  # not methods added since
 
 
 def _digest(result: ap.Result) -> str:
@@ -25,8 +37,21 @@ def _digest(result: ap.Result) -> str:
     return h.hexdigest()
 
 
-@pytest.mark.parametrize("robot", ["scara", "planar10", "ur5"])
-def test_plans_are_bitwise_those_recorded_before_the_move(robot):
+def _digests(robot: str) -> dict[str, str]:
     task = ap.paper_task(robot, via=1.5)
-    got = {f"{robot}/{m}": _digest(ap.plan(task, m, seed=0)) for m in ap.METHODS}
-    assert got == {k: v for k, v in HASHES.items() if k.startswith(f"{robot}/")}
+    return {f"{robot}/{m}": _digest(ap.plan(task, m, seed=0)) for m in RECORDED}
+
+
+@pytest.mark.parametrize("robot", ROBOTS)
+def test_plans_are_bitwise_those_recorded(robot):
+    assert _digests(robot) == {k: v for k, v in HASHES.items() if k.startswith(f"{robot}/")}
+
+
+if __name__ == "__main__":  # --record: write the current plans' digests
+    import sys
+
+    if sys.argv[1:] != ["--record"]:
+        sys.exit(f"usage: {sys.argv[0]} --record   (rewrites {PATH})")
+    digests = {k: v for robot in ROBOTS for k, v in _digests(robot).items()}
+    PATH.write_text(json.dumps(digests, indent=1) + "\n")
+    print(f"wrote {len(digests)} digests to {PATH}")

@@ -8,20 +8,28 @@ One module per sub-command: `robots`, `plan`, `show`, `reproduce`; `common` hold
 
 from __future__ import annotations
 
+import contextlib
+import os
 import re
 import sys
+import warnings
 from collections.abc import Sequence
+from importlib import metadata
 
 from ..errors import AltsPinError
-from . import plan, reproduce, robots, show
-from .common import PROG, Parser, UsageError
+from .base import PROG, Parser, UsageError
 
 __all__ = ["main"]
 
 
 def _build_parser() -> Parser:
     p = Parser(prog=PROG, description="Via-point trajectory learning on Pinocchio robots.")
+    p.add_argument("--version", action="version", version=f"{PROG} {metadata.version('alts-pin')}")
     sub = p.add_subparsers(dest="command", metavar="COMMAND", parser_class=Parser)
+    # the sub-commands load the library: here, inside main's handlers, so that Ctrl-C while
+    # the program starts is the one line "interrupted" and not a traceback
+    from . import plan, reproduce, robots, show
+
     for command in (robots, plan, show, reproduce):
         command.add_parser(sub)
     return p
@@ -54,17 +62,36 @@ def _error(message: str, code: int) -> int:
     return code
 
 
+@contextlib.contextmanager
+def _quiet_numpy():
+    import numpy as np
+
+    with np.errstate(all="ignore"):
+        yield
+
+
 def main(argv: Sequence[str] | None = None) -> int:
-    """Run the command line; return the exit code (0 ok, 1 bad input, 2 bad usage)."""
+    """Run the command line; return the exit code (0 ok, 1 bad input, 2 bad usage, 3 a plan
+    that is not safe to run with --strict, 130 interrupted)."""
     args_list = list(sys.argv[1:] if argv is None else argv)
-    parser = _build_parser()
     try:
+        parser = _build_parser()
         args = parser.parse_args(_join_negative_values(args_list))
         if args.command is None:
             raise UsageError(
                 "choose a command: robots, plan, show or reproduce (see alts-pin --help)"
             )
-        return args.func(args)
+        # no numpy or library RuntimeWarning on the user's terminal: what matters is checked
+        # and said in one line (a diverging plan is a PlanError, a bad option a ConfigError)
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", RuntimeWarning)
+            with _quiet_numpy():
+                return args.func(args)
+    except BrokenPipeError:
+        # stdout closed by the reader (`| head`): every file was written before the lines that
+        # name it; say nothing more, and keep Python from complaining at exit
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return 0
     except UsageError as exc:
         return _error(str(exc), 2)
     except AltsPinError as exc:

@@ -8,20 +8,9 @@ import sys
 
 from ..core.config import Config
 from ..errors import ConfigError
-from ..planner import METHODS
+from ..planner import METHODS, Method
 from ..result import Result
-
-PROG = "alts-pin"
-
-
-class UsageError(Exception):
-    """A command-line usage error (argparse's own, or ours): exit code 2."""
-
-
-class Parser(argparse.ArgumentParser):
-    # argparse prints the usage and exits; we want one line and a return code instead.
-    def error(self, message: str) -> None:  # type: ignore[override]
-        raise UsageError(message)
+from .base import UsageError
 
 
 def add_view_options(parser: argparse.ArgumentParser) -> None:
@@ -63,22 +52,77 @@ def planner_options(args: argparse.Namespace) -> dict:
 
 
 def print_result(r: Result) -> None:
-    """A short summary: method, updates, basis changes, cost terms, errors, wall time."""
-    events = [h.basis_event for h in r.history if h.basis_event]
-    kept, reverted = events.count("kept"), events.count("reverted")
+    """A short summary: method, updates, basis changes, cost terms, certificate, errors, time."""
     method = METHODS.get(r.method)
-    what = "basis changes" if method is None or method.learns_basis else "restarts"
-    changes = f"; {what} {kept} kept / {reverted} reverted" if events else ""
-    seconds = r.timing.get("plan_s")
-    took = f"; {seconds:.2f} s" if isinstance(seconds, int | float) else ""
-    counts = f"{len(r.history)} updates, {r.rollouts} rollouts"
-    print(f"\n{r.method}, seed {r.seed}: {counts}{changes}{took}")
+    print(f"\n{r.method}, seed {r.seed}: {_progress(r, method)}{_took(r)}")
     terms = "  ".join(f"{k} {v:.3e}" for k, v in r.cost.terms.items())
     print(f"cost {r.cost.total:.4e} (demonstration {r.cost.initial:.3e}): {terms}")
+    if r.optimality is not None:
+        print(certificate_line(r, method))
     for v in r.errors.vias:
         print(f"via at {v.t:.2f} s: {v.joint_rad:.2e} rad, {v.cartesian_mm:.3f} mm")
     e = r.errors
     print(f"goal: {e.goal_rad:.2e} rad, |qd| {e.goal_velocity:.2e} rad/s, {e.goal_mm:.3f} mm")
+
+
+def _progress(r: Result, method: Method | None) -> str:
+    """What the learning did: updates, rollouts and basis changes, or the exact solve."""
+    if method is not None and method.solver == "exact":
+        kept = sum(1 for b in r.bases if b.kept)
+        search = f"; basis search {len(r.bases)} steps, {kept} kept" if r.bases else ""
+        return f"weights solved exactly, no rollouts{search}"
+    events = [h.basis_event for h in r.history if h.basis_event]
+    kept, reverted = events.count("kept"), events.count("reverted")
+    what = "basis changes" if method is None or method.learns_basis else "restarts"
+    changes = f"; {what} {kept} kept / {reverted} reverted" if events else ""
+    return f"{len(r.history)} updates, {r.rollouts} rollouts{changes}"
+
+
+def _took(r: Result) -> str:
+    seconds, cert = r.timing.get("plan_s"), r.timing.get("certificate_s")
+    if not isinstance(seconds, int | float):
+        return ""
+    extra = f" (+ {1e3 * cert:.0f} ms certificate)" if isinstance(cert, int | float) else ""
+    return f"; {seconds:.2f} s{extra}"
+
+
+def certificate_line(r: Result, method: Method | None) -> str:
+    """The certificate in words: the cost against J* of its basis, that against any DMP."""
+    o = r.optimality
+    basis = f"that basis is within {_percent(o.basis_gap)} of any DMP trajectory"
+    if method is not None and method.solver == "exact":
+        return f"cost {_num(r.cost.total)} = the optimum of its basis; {basis}"
+    exact = _exact_twin(method)
+    how = f"--method {exact.name} reaches it" if exact else "its exact weights reach it"
+    ratio = f"{1 + o.optimizer_gap:.2f}×"
+    optimum = f"the optimum of its basis ({_num(o.optimum)}; {how})"
+    return f"cost {_num(r.cost.total)} = {ratio} {optimum}; {basis}"
+
+
+def _exact_twin(method: Method | None) -> Method | None:
+    """The exact method that solves a fixed basis of this method's kind (None if the method
+    changes its basis, or no exact method has its kind)."""
+    if method is None or method.learns_basis:
+        return None
+    return next(
+        (
+            m
+            for m in METHODS.values()
+            if m.solver == "exact" and m.kind == method.kind and m.basis_learning == "none"
+        ),
+        None,
+    )
+
+
+def _num(x: float) -> str:
+    """3 significant digits, exponent without '+' and leading zeros: 3.52e6."""
+    text = f"{x:.3g}"
+    mant, e, exp = text.partition("e")
+    return f"{mant}e{int(exp)}" if e else text
+
+
+def _percent(x: float) -> str:
+    return f"{100 * x:.2g} %" if abs(x) < 0.1 else f"{100 * x:.0f} %"
 
 
 def view(result: Result, args: argparse.Namespace, robot: object) -> int:

@@ -13,15 +13,15 @@ from ..paper.presets import DEFAULT_VIA_TIME, paper_task
 from ..planner import METHODS, plan
 from ..tasks import Task, make_task, via_pairs
 from ..urdf import load_robot
+from .base import PROG, UsageError
 from .common import (
-    PROG,
-    UsageError,
     add_package_dir,
     add_view_options,
     planner_options,
     print_result,
     view,
 )
+from .outputs import add_output_options, check_outputs, write_outputs
 
 
 def add_parser(sub: argparse._SubParsersAction) -> None:
@@ -64,7 +64,8 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     pl.add_argument(
         "--joints",
         metavar="NAMES",
-        help="comma-separated planned joints (default: all joints; others stay at 0)",
+        help="comma-separated planned joints (default: the chain from the base to the frame; "
+        "the others are held)",
     )
     pl.add_argument(
         "--cartesian",
@@ -74,6 +75,11 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     pl.add_argument("--duration", type=float, default=5.0, help="seconds (default 5)")
     pl.add_argument("--dt", type=float, default=0.01, help="time step in s (default 0.01)")
     pl.add_argument("--ik-seed", type=int, default=0, help="seed of the IK restarts (default 0)")
+    pl.add_argument(
+        "--ik-from",
+        metavar="VALUES",
+        help="seed IK from this posture (planned joints or all joints), for --start/--goal tasks",
+    )
     pl.add_argument("--task-only", action="store_true", help="print the resolved task, no plan")
     _add_planner_options(pl)
     add_view_options(pl)
@@ -97,38 +103,92 @@ def _add_planner_options(pl: argparse.ArgumentParser) -> None:
         metavar="KEY=VALUE",
         help="any other planner option, e.g. --set anneal=0.05 (see docs/algorithm.md)",
     )
-    g.add_argument("--demo", metavar="CSV", help="demonstration: columns t, q1..qD (header ok)")
-    g.add_argument("--json", metavar="PATH", help="write the result as JSON")
-    g.add_argument("--plot", metavar="PATH.png", help="write a figure of the run (PNG)")
+    g.add_argument(
+        "--demo",
+        metavar="CSV",
+        help="demonstration: columns t, then one per planned joint (a header names them; "
+        "docs/robots.md)",
+    )
+    g.add_argument(
+        "--demo-time",
+        choices=("scale", "exact"),
+        default="scale",
+        help="a demonstration of another duration: scale its times to the task's (default) "
+        "or refuse it",
+    )
+    s = pl.add_argument_group("safety (docs/robots.md)")
+    s.add_argument(
+        "--strict",
+        action="store_true",
+        help="exit 3 when a limit is exceeded or a via missed (the files are still written)",
+    )
+    s.add_argument(
+        "--acceleration-limit",
+        metavar="A|A1,..,AD",
+        help="check |q̈| against this (rad/s² or m/s²; one value, or one per planned joint)",
+    )
+    s.add_argument(
+        "--via-tolerance",
+        metavar="RAD,MM",
+        default="1e-3,1",
+        help="a via counts as passed within this joint and Cartesian error (default 1e-3,1)",
+    )
+    add_output_options(pl.add_argument_group("outputs"))
 
 
 def run(args: argparse.Namespace) -> int:
+    check_outputs(args)  # before any work: a bad path must not throw a plan away
     task = _resolve_task(args)
     _print_task(task)
     if args.task_only:
         return 0
     options = planner_options(args)
-    demo = demo_mod.read_csv(args.demo) if args.demo else None
-    result = plan(task, args.method, seed=args.seed, demo=demo, **options)
+    demo = None
+    if args.demo:
+        demo = demo_mod.read_csv(
+            args.demo,
+            joints=task.joints,
+            duration=task.duration,
+            exact_time=args.demo_time == "exact",
+        )
+        if demo.note:
+            print(f"demonstration: {demo.note}")
+    result = plan(
+        task,
+        args.method,
+        seed=args.seed,
+        demo=demo,
+        acceleration_limit=_optional_values(args.acceleration_limit, "--acceleration-limit"),
+        via_tolerance=tuple(_parse_values(args.via_tolerance, "--via-tolerance")),
+        **options,
+    )
     print_result(result)
     for text in result.warnings:
         print(f"{PROG}: warning: {text}", file=sys.stderr)
-    if args.json:
-        print(f"wrote {result.to_json(args.json)}")
-    if args.plot:
-        from .. import plots  # matplotlib only when a figure is asked for
+    write_outputs(result, task, args)
+    code = view(result, args, task.robot)
+    if args.strict and not result.ok:
+        print(f"{PROG}: error: the plan is not safe to run as it is (--strict)", file=sys.stderr)
+        return 3
+    return code
 
-        print(f"wrote {plots.run_figure(result, task, args.plot)}")
-    return view(result, args, task.robot)
+
+def _optional_values(text: str | None, option: str) -> object:
+    if text is None:
+        return None
+    values = _parse_values(text, option)
+    return float(values[0]) if values.size == 1 else values
 
 
 def _parse_values(text: str, option: str) -> np.ndarray:
+    """Comma-separated finite numbers; an empty entry ("0,,0") is a typo, not a skip."""
+    parts = [x.strip() for x in text.split(",")]
     try:
-        values = [float(x) for x in text.split(",") if x.strip()]
+        if not text.strip() or not all(parts):
+            raise ValueError
+        values = [float(x) for x in parts]
     except ValueError:
         raise UsageError(f"{option}: expected comma-separated numbers, got {text!r}") from None
-    if not values:
-        raise UsageError(f"{option}: expected comma-separated numbers, got {text!r}")
     return np.asarray(values)
 
 
@@ -138,26 +198,30 @@ def _resolve_task(args: argparse.Namespace) -> Task:
     robot = load_robot(args.urdf, frame=args.frame, package_dirs=args.package_dir)
     rng = np.random.default_rng(args.ik_seed)
     if args.start is None and args.goal is None and not args.via_point:
-        if args.joints or args.cartesian:
-            raise UsageError("--joints and --cartesian apply only with --start/--goal")
+        if args.joints or args.cartesian or args.ik_from:
+            raise UsageError("--joints, --cartesian and --ik-from apply only with --start/--goal")
         two_via = args.task == "two-via"
         return paper_task(robot, args.via, two_via, rng, duration=args.duration, dt=args.dt)
     if args.task != "one-via":
         raise UsageError("--task applies to the paper's tasks, not with --start/--goal")
+    seed = None if args.ik_from is None else _parse_values(args.ik_from, "--ik-from")
     if args.start is None or args.goal is None:
         raise UsageError("a custom task needs both --start and --goal")
     points = [_parse_values(v, "--via-point") for v in args.via_point]
     joints = None if args.joints is None else [j.strip() for j in args.joints.split(",")]
+    if joints is not None and not all(joints):
+        raise UsageError(f"--joints: expected comma-separated joint names, got {args.joints!r}")
     return make_task(
         robot,
         _parse_values(args.start, "--start"),
         _parse_values(args.goal, "--goal"),
         via_pairs(args.via or [], points, default_time=DEFAULT_VIA_TIME),
-        joints=[j for j in joints if j] if joints is not None else None,
+        joints=joints,
         duration=args.duration,
         dt=args.dt,
         rng=rng,
         cartesian=True if args.cartesian else None,
+        seed=seed,
     )
 
 

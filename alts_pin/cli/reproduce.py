@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import os
 from pathlib import Path
 
 from ..core.config import Config
@@ -70,7 +71,18 @@ def run(args: argparse.Namespace) -> int:
 
     options = planner_options(args)  # make_grid refuses basis=: Γ is --basis-counts
     times = parse_times(args.via_times) if args.via_times else None
-    methods = [m.strip() for m in args.methods.split(",") if m.strip()] if args.methods else None
+    methods = None
+    if args.methods is not None:
+        methods = [m.strip() for m in args.methods.split(",")]
+        if not all(methods):
+            raise UsageError(
+                f"--methods: expected comma-separated method names, got {args.methods!r}"
+            )
+    jobs_cap = 4 * (os.cpu_count() or 1)
+    if args.jobs == 0 or args.jobs < -1 or args.jobs > jobs_cap:
+        raise UsageError(
+            f"--jobs: expected -1 (every core) or 1 to {jobs_cap} (4 per core), got {args.jobs}"
+        )
     counts = None
     if args.basis_counts:
         try:

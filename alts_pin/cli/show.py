@@ -3,8 +3,12 @@
 from __future__ import annotations
 
 import argparse
+import hashlib
+import sys
+from pathlib import Path
 
 from ..result import Result
+from .base import PROG
 from .common import add_package_dir, add_view_options, print_result, view
 
 
@@ -23,6 +27,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
 def run(args: argparse.Namespace) -> int:
     result = Result.from_json(args.result)
     print_result(result)
+    _say_if_the_urdf_changed(result)
     if not (args.html or args.view):
         print("(add --html PATH to write an animation, or --view for a live viewer)")
         return 0
@@ -30,3 +35,18 @@ def run(args: argparse.Namespace) -> int:
 
     robot = viz.robot_of(result, package_dirs=args.package_dir)
     return view(result, args, robot)
+
+
+def _say_if_the_urdf_changed(result: Result) -> None:
+    """The plan was made on a URDF that has been edited (or removed) since: say so."""
+    if result.urdf is None or result.urdf_sha256 is None:
+        return
+    path = Path(result.urdf)
+    now = hashlib.sha256(path.read_bytes()).hexdigest() if path.is_file() else None
+    if now != result.urdf_sha256:
+        what = "has changed" if now else "is gone"
+        print(
+            f"{PROG}: warning: the robot's URDF {path} {what} since this plan was made: the "
+            "replay shows the plan on the robot as it is now",
+            file=sys.stderr,
+        )

@@ -3,7 +3,6 @@
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.special import softmax
 
 
 @dataclass(frozen=True)
@@ -33,7 +32,9 @@ def uniform(n_joints: int, n_kernels: int) -> Basis:
 
 def normalized_kernels(s: np.ndarray, basis: Basis) -> np.ndarray:
     """γ_i(s) of eq. (5), (D, N+1, Γ); a log-domain softmax, so narrow kernels never give 0/0."""
-    return softmax(_exponent(s, basis), axis=-1)
+    x = _exponent(s, basis)
+    e = np.exp(x - x.max(axis=-1, keepdims=True))  # scipy.special.softmax's steps, in numpy
+    return e / e.sum(axis=-1, keepdims=True)
 
 
 def ilwr_rows(s: np.ndarray, basis: Basis) -> np.ndarray:

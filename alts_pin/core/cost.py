@@ -68,3 +68,32 @@ def totals(terms: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
 def per_step(terms: dict[str, np.ndarray]) -> np.ndarray:
     """All terms summed over joints, per control step: (..., N) — what PI² needs."""
     return sum(v.sum(axis=-2) for v in terms.values())
+
+
+def step_sums(
+    phi: np.ndarray,
+    gain: np.ndarray,
+    qdd: np.ndarray,
+    state: np.ndarray,
+    basis_step: np.ndarray,
+    targets: Targets,
+    weights: CostWeights = CostWeights(),
+) -> np.ndarray:
+    """`per_step(step_costs(...))` from only what eq. (31) reads, (K, N): the learner's form.
+
+    phi: (K, D, N), the basis values of steps 0..N−1, whose forcing is f = gain·φ (gain (D, N));
+    qdd: (K, D, N); state: (K, D, V+2), q at each via state, then q_N and q̇_N; basis_step:
+    (N,), the basis term per step summed over joints.
+    """
+    n, n_via = phi.shape[-1], len(targets.via_index)
+    out = np.einsum("kdt,kdt,dt->kt", phi, phi, 0.5 * gain * gain)  # ½ f², one pass
+    out += (0.5 * weights.acceleration) * np.einsum("kdt,kdt->kt", qdd, qdd)
+    aim = np.zeros(state.shape[1:])  # what each state column is compared with
+    aim[:, :n_via], aim[:, n_via] = targets.via_q.T, targets.goal
+    r = state - aim
+    per = np.einsum("kdm,kdm->km", r, r)  # (K, V+2): each via, then the two terminal terms
+    for j, m in enumerate(targets.via_index):  # one via per state: no `+=` lost to duplicates
+        out[:, m - 1] += weights.via * per[:, j]
+    out[:, n - 1] += weights.terminal * (per[:, n_via] + per[:, n_via + 1])
+    out += basis_step
+    return out

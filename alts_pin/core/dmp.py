@@ -1,21 +1,23 @@
 """Batched DMP rollouts on the task grid, and learning from demonstration (LfD).
 
 Transformation system (one form everywhere, see docs/algorithm.md):
-    τ_x² ẍ = α_x (β_x (g − x) − τ_x ẋ) + f,        f = h · B w · (g − x0)
+    τ_x² ẍ = α_x (β_x (g − x) − τ_x ẋ) + f,        f = h · B̄ w · (g − x0) = G w · (g − x0)
 integrated by semi-implicit Euler from rest. The system is linear and time-invariant in the
-forcing, so a whole batch of rollouts is one IIR filter along the time axis (scipy.signal).
+forcing: a whole batch of rollouts is one convolution with the step's impulse response, run in
+blocks of `_BLOCK` steps (small matrix products) with the 2-state carried from block to block.
 """
 
 from dataclasses import dataclass, field
 from typing import Literal
 
 import numpy as np
-from scipy import signal
 
 from . import basis as basis_mod
 from .phase import exponential_phase, gating, linear_phase, time_grid
 
 Kind = Literal["ilwr", "lwr"]
+_BLOCK = 32  # steps per block of `DMP._forced`: (N+1)·32 + 4 (N/32)² multiply-adds per rollout
+_CHUNK = 16384  # values per batch of rows in `DMP.integrate` (128 KiB per temporary)
 
 
 @dataclass(frozen=True)
@@ -33,7 +35,7 @@ class DMP:
     t: np.ndarray = field(init=False, repr=False)
     s: np.ndarray = field(init=False, repr=False)
     h: np.ndarray = field(init=False, repr=False)
-    _ba: tuple = field(init=False, repr=False)
+    _blocks: tuple = field(init=False, repr=False)
     _free: np.ndarray = field(init=False, repr=False)
 
     def __post_init__(self):
@@ -45,7 +47,7 @@ class DMP:
         object.__setattr__(self, "t", t)
         object.__setattr__(self, "s", s)
         object.__setattr__(self, "h", h)
-        object.__setattr__(self, "_ba", self._filter())
+        object.__setattr__(self, "_blocks", self._block_maps())
         object.__setattr__(self, "_free", self._unit_free_response())
 
     @property
@@ -65,14 +67,46 @@ class DMP:
     def damping(self) -> float:
         return self.alpha_x / self.tau_x
 
-    def _filter(self) -> tuple[np.ndarray, np.ndarray]:
-        """Transfer function u → e (u = f / τ_x², e = x − g) of one semi-implicit Euler step."""
+    def _step(self) -> tuple[np.ndarray, np.ndarray]:
+        """One semi-implicit Euler step as a linear map of z = (e, ẋ), e = x − g, and u = f/τ_x²:
+        z_{i+1} = Φ z_i + γ u_i (ẋ_{i+1} = ẋ_i + dt ẍ_i, e_{i+1} = e_i + dt ẋ_{i+1})."""
         k, c, dt = self.stiffness, self.damping, self.dt
-        # z_{i+1} = Φ z_i + Γ u_i, z = (e, ẋ): ẋ_{i+1} = ẋ_i + dt ẍ_i, e_{i+1} = e_i + dt ẋ_{i+1}
         phi = np.array([[1 - k * dt * dt, dt * (1 - c * dt)], [-k * dt, 1 - c * dt]])
-        gam = np.array([[dt * dt], [dt]])
-        b, a = signal.ss2tf(phi, gam, np.array([[1.0, 0.0]]), np.zeros((1, 1)))
-        return b[0], a
+        return phi, np.array([dt * dt, dt])
+
+    def _block_maps(self) -> tuple[np.ndarray, ...]:
+        """The maps of `_forced` for blocks of L = _BLOCK steps, nb blocks covering N+1:
+        T (L, L) input → e within a block, W (L, 2) input → state at the next block's start,
+        C (L, 2) block-start state → e, S (2 nb, 2 nb) block inputs → every block-start state."""
+        phi, gam = self._step()
+        L, nb = _BLOCK, -(-(self.n_steps + 1) // _BLOCK)
+        powers = [np.eye(2)]
+        for _ in range(L):
+            powers.append(phi @ powers[-1])
+        impulse = np.array([0.0] + [(powers[m - 1] @ gam)[0] for m in range(1, L)])  # h_0..h_L−1
+        idx = np.arange(L)
+        T = np.where(idx[:, None] > idx[None, :], impulse[np.abs(idx[:, None] - idx[None, :])], 0.0)
+        W = np.array([powers[L - 1 - j] @ gam for j in range(L)])
+        C = np.array([p[0] for p in powers[:L]])
+        S = np.zeros((2 * nb, 2 * nb))
+        carry = np.eye(2)  # A^(b − 1 − b′), A = Φ^L
+        for lag in range(1, nb):
+            for b in range(lag, nb):
+                S[2 * (b - lag) : 2 * (b - lag) + 2, 2 * b : 2 * b + 2] = carry.T
+            carry = powers[L] @ carry
+        return T.T.copy(), W, C.T.copy(), S
+
+    def _forced(self, u: np.ndarray) -> np.ndarray:
+        """e = x − g of the forced response to u (B, N+1) from e = 0 at rest, (B, N+1): per block,
+        the input's own response (U Tᵀ) plus that of the state the earlier blocks left (Z Cᵀ)."""
+        Tt, W, Ct, S = self._blocks
+        n, L = u.shape[-1], Tt.shape[0]
+        nb = S.shape[0] // 2
+        U = np.zeros((u.shape[0] * nb, L))  # one row per (rollout, block): 2-D products
+        U.reshape(-1, nb * L)[:, :n] = u
+        Z = (U @ W).reshape(-1, 2 * nb) @ S  # every block-start state, (B, 2 nb)
+        e = U @ Tt + Z.reshape(-1, 2) @ Ct
+        return e.reshape(-1, nb * L)[:, :n]
 
     # --- basis -------------------------------------------------------------------------------
     def initial_basis(self, n_joints: int, n_kernels: int) -> basis_mod.Basis:
@@ -94,6 +128,11 @@ class DMP:
         )
         return self.h[None, :, None] * bar
 
+    def forcing(self, phi: np.ndarray, scale: np.ndarray) -> np.ndarray:
+        """The forcing f = h·B̄·θ·(g − x0) of basis values φ = G·θ (…, D, N+1), G = h·B̄ already
+        gated, for scale (g − x0) (D,): f = φ·scale, the gating applied once (eq. 8)."""
+        return phi * scale[:, None]
+
     def transient(self) -> np.ndarray:
         """Mask of the grid steps in the transient t < ϱτ (where the phase still moves)."""
         return self.t < self.rho * self.tau
@@ -102,18 +141,34 @@ class DMP:
     def integrate(self, x0: np.ndarray, g: np.ndarray, f: np.ndarray):
         """Trajectories for forcing f (..., D, N+1): q, qd, qdd, same shape, q[..., 0] = x0."""
         x0, g = np.asarray(x0, float), np.asarray(g, float)
+        rows = f.reshape(-1, f.shape[-1])  # one row per rollout and joint
+        start = np.broadcast_to(x0, f.shape[:-1]).reshape(-1)
+        offset = np.broadcast_to(x0 - g, f.shape[:-1]).reshape(-1)
+        q, qd, qdd = (np.empty(rows.shape) for _ in range(3))
+        # a few rows at a time: temporaries of ≤ _CHUNK values stay in cache, and no large
+        # temporary is freed and mapped again (on this machine ~1.4 µs per 4 KiB page)
+        step = max(1, _CHUNK // rows.shape[-1])
+        for a in range(0, len(rows), step):
+            i = slice(a, a + step)
+            self._integrate_rows(start[i], offset[i], rows[i], q[i], qd[i], qdd[i])
+        return q.reshape(f.shape), qd.reshape(f.shape), qdd.reshape(f.shape)
+
+    def _integrate_rows(self, x0, offset, f, q, qd, qdd) -> None:
+        """`integrate` of rows f (B, N+1) starting at x0 (B,) with x0 − g = offset (B,), into
+        q, qd, qdd (B, N+1)."""
         u = f / self.tau_x**2
-        b, a = self._ba
-        # forced response from e = 0 at rest; u[..., N] does not enter (b[0] = 0: one-step delay)
-        e = signal.lfilter(b, a, u, axis=-1) + (x0 - g)[:, None] * self._free
-        # written from x0 so that q[..., 0] is the start exactly, not g + (x0 − g)
-        q = x0[:, None] + (e - (x0 - g)[:, None])
-        qd = np.zeros_like(q)
-        qd[..., 1:] = np.diff(q, axis=-1) / self.dt  # exact inverse of e_{i+1} = e_i + dt ẋ_{i+1}
-        qdd = np.empty_like(q)
-        qdd[..., :-1] = np.diff(qd, axis=-1) / self.dt
-        qdd[..., -1] = -self.stiffness * e[..., -1] - self.damping * qd[..., -1] + u[..., -1]
-        return q, qd, qdd
+        # forced response from e = 0 at rest; u[:, N] does not enter (h_0 = 0: one-step delay)
+        e = self._forced(u)
+        e += offset[:, None] * self._free
+        # written from x0 so that q[:, 0] is the start exactly, not g + (x0 − g)
+        np.subtract(e, offset[:, None], out=q)
+        q += x0[:, None]
+        qd[:, 0] = 0.0
+        np.subtract(q[:, 1:], q[:, :-1], out=qd[:, 1:])  # exact inverse of e_i+1 = e_i + dt ẋ_i+1
+        qd[:, 1:] /= self.dt
+        np.subtract(qd[:, 1:], qd[:, :-1], out=qdd[:, :-1])
+        qdd[:, :-1] /= self.dt
+        qdd[:, -1] = -self.stiffness * e[:, -1] - self.damping * qd[:, -1] + u[:, -1]
 
     def _unit_free_response(self) -> np.ndarray:
         """x − g with no forcing from x − g = 1 at rest, (N+1,); linear in the initial offset."""

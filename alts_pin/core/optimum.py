@@ -38,16 +38,18 @@ def optimum(dmp: DMP, basis: Basis, problem: alts.Problem) -> Optimum:
     """argmin_w of eq. (31) on `basis` with the problem's weights, exactly (one least-squares
     solve per joint, batched over joints)."""
     space = alts.Space.of(dmp, basis, dual=False)
-    base, cols = _affine(unit_rollouts(dmp, space, problem))
+    x = _affine(unit_rollouts(dmp, space, problem), problem.targets.via_index, dmp.n_steps)
     n, tg = dmp.n_steps, problem.targets
-    rows, owner = _residual_rows(base, cols, tg, problem.weights, n)
+    rows, blocks = _residual_rows(x, tg, problem.weights, n)
     w = _lstsq(rows[..., 1:], rows[..., 0])
     w = np.where((problem.scale != 0)[:, None], w, 0.0)  # no forcing: w has no effect, take 0
     r = rows[..., 0] + np.einsum("drp,dp->dr", rows[..., 1:], w)  # (D, R) residuals at w*
-    per_term = {k: (r[:, owner == cost_mod.TERMS.index(k)] ** 2).sum(axis=-1) for k in _W_TERMS}
+    per_term = dict.fromkeys(_W_TERMS, 0.0)
+    for k, rows_k in blocks:
+        per_term[k] = per_term[k] + (r[:, rows_k] ** 2).sum(axis=-1)
     per_term["basis"] = problem.weights.basis * space.rows_sq[:, :n].sum(axis=-1)
     per_joint = sum(per_term.values())
-    q_via = base["q"][:, tg.via_index] + np.einsum("dvp,dp->dv", cols["q"][:, tg.via_index], w)
+    q_via = x["via"][..., 0] + np.einsum("dvp,dp->dv", x["via"][..., 1:], w)
     via_err = np.abs(q_via - tg.via_q.T)
     return Optimum(
         w=w,
@@ -68,39 +70,46 @@ def unit_rollouts(dmp: DMP, space: alts.Space, problem: alts.Problem) -> alts.Ro
     return alts.evaluate(dmp, space, problem, phi)
 
 
-def _affine(r: alts.Rollouts) -> tuple[dict, dict]:
-    """Free response (D, N+1) and response per unit weight (D, N+1, P) of q, q̇, q̈ and f."""
-    signals = {"q": r.q, "qd": r.qd, "qdd": r.qdd, "f": r.f}
-    base = {k: v[0] for k, v in signals.items()}
-    cols = {k: np.moveaxis(v[1:] - v[:1], 0, -1) for k, v in signals.items()}
-    return base, cols
+def _affine(r: alts.Rollouts, via: np.ndarray, n: int) -> dict[str, np.ndarray]:
+    """What eq. (31) reads of the rollouts as affine signals (D, ·, 1+P): column 0 the free
+    response, columns 1… the response per unit weight. Keys: "via" (q at the vias), "end"
+    (q and q̇ at step N), "qdd" and "f" (steps 0…N−1)."""
+    picked = {
+        "via": r.q[..., via],
+        "end": np.stack([r.q[..., n], r.qd[..., n]], axis=-1),
+        "qdd": r.qdd[..., :n],
+        "f": r.f[..., :n],
+    }
+    out = {}
+    for k, v in picked.items():
+        x = np.moveaxis(v, 0, -1).copy()
+        x[..., 1:] -= x[..., :1]
+        out[k] = x
+    return out
 
 
-def _residual_rows(base, cols, targets: cost_mod.Targets, weights: cost_mod.CostWeights, n: int):
+def _residual_rows(x: dict, targets: cost_mod.Targets, weights: cost_mod.CostWeights, n: int):
     """Eq. (31)'s w-dependent terms as |M w + b|² per joint, as `cost.step_costs` writes them.
 
-    Returns rows (D, R, 1+P) — column 0 is b, columns 1… are M — and the index in cost.TERMS
-    of the term each row belongs to, (R,).
+    Returns rows (D, R, 1+P) — column 0 is b, columns 1… are M — and (term, slice of rows) of
+    each block.
     """
-    # an affine signal as one array: column 0 the free response, columns 1… the unit responses
-    x = {k: np.concatenate([base[k][..., None], cols[k]], axis=-1) for k in base}
-    m, goal = targets.via_index, targets.goal
-    offset = np.zeros(x["q"].shape[-1])
+    offset = np.zeros(x["via"].shape[-1])
     offset[0] = 1.0  # a target subtracts from the constant column only
     # heaviest rows first: Householder QR of a stiffly weighted problem is accurate then
     blocks = [
-        ("via", np.sqrt(weights.via) * (x["q"][:, m] - targets.via_q.T[..., None] * offset)),
-        ("terminal", np.sqrt(weights.terminal) * x["qd"][:, n : n + 1]),
+        ("via", np.sqrt(weights.via) * (x["via"] - targets.via_q.T[..., None] * offset)),
+        ("terminal", np.sqrt(weights.terminal) * x["end"][:, 1:2]),
         (
             "terminal",
-            np.sqrt(weights.terminal) * (x["q"][:, n : n + 1] - goal[:, None, None] * offset),
+            np.sqrt(weights.terminal) * (x["end"][:, :1] - targets.goal[:, None, None] * offset),
         ),
-        ("acceleration", np.sqrt(0.5 * weights.acceleration) * x["qdd"][:, :n]),
-        ("forcing", np.sqrt(0.5) * x["f"][:, :n]),
+        ("acceleration", np.sqrt(0.5 * weights.acceleration) * x["qdd"]),
+        ("forcing", np.sqrt(0.5) * x["f"]),
     ]
     rows = np.concatenate([b for _, b in blocks], axis=1)
-    owner = np.concatenate([np.full(b.shape[1], cost_mod.TERMS.index(k)) for k, b in blocks])
-    return rows, owner
+    ends = np.cumsum([b.shape[1] for _, b in blocks])
+    return rows, [(k, slice(e - b.shape[1], e)) for (k, b), e in zip(blocks, ends, strict=True)]
 
 
 def _lstsq(M: np.ndarray, b: np.ndarray) -> np.ndarray:

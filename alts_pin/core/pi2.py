@@ -6,6 +6,8 @@ needs follows from φ, the rows G and the current w, so reused rollouts from an 
 need no special case.
 """
 
+from dataclasses import dataclass
+
 import numpy as np
 
 
@@ -27,13 +29,18 @@ def perturbation(
     eps: np.ndarray,
     dominant: np.ndarray | None = None,
     coef: np.ndarray | None = None,
+    explore_t: np.ndarray | None = None,
 ) -> np.ndarray:
     """Change of φ by the noise, (K, D, N+1).
 
     PI²-DP (dominant given, eps (K, D, Γ)): at step t only the most active kernel i* is
     perturbed, A_i* and B_i* by the same ε_i*. Plain PI² (eps (K, D, P)): ε on every weight,
-    constant over the rollout. `coef` is `dual_coefficients(rows, dominant)` if already known.
+    constant over the rollout. `coef` is `dual_coefficients(rows, dominant)` if already known;
+    `explore_t`, `exploration_rows(...)` as (D, n, N+1), makes it one matmul per joint (the
+    same numbers: in PI²-DP each step's row has a single non-zero, so the sum is exact).
     """
+    if explore_t is not None:
+        return (eps.transpose(1, 0, 2) @ explore_t).transpose(1, 0, 2)
     if dominant is None:
         return np.einsum("dtp,kdp->kdt", rows, eps)
     if coef is None:
@@ -49,8 +56,31 @@ def exploration_gain(rows: np.ndarray, dominant: np.ndarray | None = None) -> np
     return dual_coefficients(rows, dominant) ** 2
 
 
+def exploration_rows(
+    rows: np.ndarray, dominant: np.ndarray | None = None, coef: np.ndarray | None = None
+) -> np.ndarray:
+    """δφ per unit of each exploration parameter, (D, N+1, n): `perturbation` is δφ = E ε.
+
+    Plain PI²: the rows themselves. PI²-DP: ε_i moves step t by coef_t where i*(t) = i, else 0.
+    """
+    if dominant is None:
+        return rows
+    if coef is None:
+        coef = dual_coefficients(rows, dominant)
+    n_k = rows.shape[-1] // 2
+    return (dominant[..., None] == np.arange(n_k)) * coef[..., None]
+
+
+def unit_rms(gain2: np.ndarray, scale: np.ndarray, window: np.ndarray) -> np.ndarray:
+    """RMS forcing perturbation over `window` per unit σ of ε, per joint (D,): fixed per basis."""
+    return np.sqrt(gain2[:, window].mean(axis=-1)) * np.abs(scale)
+
+
 def noise_sigma(
-    gain2: np.ndarray, scale: np.ndarray, window: np.ndarray, rms_forcing: float
+    gain2: np.ndarray,
+    scale: np.ndarray,
+    window: np.ndarray,
+    rms_forcing: float,
 ) -> np.ndarray:
     """Per-joint σ of ε that gives the forcing an RMS perturbation `rms_forcing` over `window`.
 
@@ -58,16 +88,24 @@ def noise_sigma(
     forcing-space exploration for every method and basis, whatever a weight means there.
     Joints with scale 0 cannot be moved and get σ = 0.
     """
-    rms = np.sqrt(gain2[:, window].mean(axis=-1)) * np.abs(scale)
+    return sigma_for(unit_rms(gain2, scale, window), rms_forcing)
+
+
+def sigma_for(rms: np.ndarray, rms_forcing: float) -> np.ndarray:
+    """`noise_sigma` from the basis's `unit_rms`: σ = rms_forcing / rms, 0 where rms = 0."""
     return np.divide(rms_forcing, rms, out=np.zeros_like(rms), where=rms > 0)
 
 
 def probabilities(S: np.ndarray, eliteness: float) -> np.ndarray:
     """Eq. (19) with PI²'s normalisation: softmax over rollouts of −h_e (S − min S)/(max − min)."""
-    lo, hi = S.min(axis=0), S.max(axis=0)
-    z = -eliteness * (S - lo) / np.where(hi > lo, hi - lo, 1.0)
-    e = np.exp(z)
-    return e / e.sum(axis=0)
+    lo = S.min(axis=0)
+    span = S.max(axis=0) - lo
+    span[span <= 0] = 1.0
+    e = S - lo
+    e *= -eliteness / span
+    np.exp(e, out=e)
+    e /= e.sum(axis=0)
+    return e
 
 
 def cost_to_go(step_cost: np.ndarray) -> np.ndarray:
@@ -75,20 +113,45 @@ def cost_to_go(step_cost: np.ndarray) -> np.ndarray:
     return np.cumsum(step_cost[:, ::-1], axis=1)[:, ::-1]
 
 
-def update(rows: np.ndarray, phi: np.ndarray, w: np.ndarray, P: np.ndarray) -> np.ndarray:
+@dataclass(frozen=True)
+class UpdateMaps:
+    """What eqs. (16)–(20) take from the rows alone, for rows (D, N+1, P) and N steps: fixed for
+    one basis, so computed once per basis (`update_maps`), not per update."""
+
+    g2: np.ndarray  # |G_t|², (D, N)
+    twg: np.ndarray  # (N − t) G_t ∘ G_t, (D, N, P): eq. (20)'s weights times the projection's G
+    den: np.ndarray  # Σ_t (N − t) G_t, (D, P)
+
+
+def update_maps(rows: np.ndarray, n: int) -> UpdateMaps:
+    """`UpdateMaps` of rows (D, N+1, P) for an update over the first n steps."""
+    G = rows[:, :n, :]
+    tw = (n - np.arange(n))[None, :, None] * G  # (N − t) G_t, eq. (20)
+    return UpdateMaps(np.einsum("dtp,dtp->dt", G, G), tw * G, tw.sum(axis=1))
+
+
+def update(
+    rows: np.ndarray,
+    phi: np.ndarray,
+    w: np.ndarray,
+    P: np.ndarray,
+    maps: UpdateMaps | None = None,
+    gw: np.ndarray | None = None,
+) -> np.ndarray:
     """Δw of eqs. (16)–(20) for rows (D, N+1, P), φ (K, D, N+1), w (D, P), P (K, N).
 
     Per step, the probability-weighted projected correction (eqs. 16, 18):
     δw_t = Σ_k P_k,t M_t (θ_k,t − w) with M_t = G_tᵀ G_t / (G_t G_tᵀ)  (R = I), and
     G_t (θ_k,t − w) = φ_k,t − G_t w. Then the time average of eq. (20), weights (N − t) G_t.
+    `maps` (`update_maps(rows, N)`) and `gw` (G w, (D, N+1)) are computed here if not given.
     """
     n = P.shape[1]
-    G = rows[:, :n, :]
-    g2 = np.einsum("dtp,dtp->dt", G, G)
-    resid = phi[:, :, :n] - np.einsum("dtp,dp->dt", G, w)[None]
+    if maps is None:
+        maps = update_maps(rows, n)
+    if gw is None:
+        gw = np.einsum("dtp,dp->dt", rows, w)
+    resid = phi[:, :, :n] - gw[None, :, :n]
     a = np.einsum("kt,kdt->dt", P, resid)
-    a = np.divide(a, g2, out=np.zeros_like(a), where=g2 > 1e-300)
-    tw = (n - np.arange(n))[None, :, None] * G  # (N − t) G_t, eq. (20)
-    num = np.einsum("dtp,dtp,dt->dp", tw, G, a)
-    den = tw.sum(axis=1)
-    return np.divide(num, den, out=np.zeros_like(num), where=den > 1e-300)
+    a = np.divide(a, maps.g2, out=np.zeros_like(a), where=maps.g2 > 1e-300)
+    num = (a[:, None, :] @ maps.twg)[:, 0, :]  # Σ_t (N − t) G_t ∘ G_t δ_t, one matmul per joint
+    return np.divide(num, maps.den, out=np.zeros_like(num), where=maps.den > 1e-300)

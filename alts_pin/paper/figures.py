@@ -50,11 +50,11 @@ def write_figures(grid: Grid, out: str | os.PathLike, summary: Summary | None = 
     learner = next((m for m in results if _learns_basis(m)), None)
     if learner is not None:
         written.append(bases(results[learner], task, out / "bases.png"))
-    # the paper's pair: the LWR baseline beside the basis learner (LWR first)
+    # the paper's pair: the LWR baseline beside the basis learner (LWR first), both by PI²
     pair = {
         m: results[m]
         for m in sorted(results, key=_learns_basis)
-        if METHODS[m].kind == "lwr" or _learns_basis(m)
+        if METHODS[m].solver == "pi2" and (METHODS[m].kind == "lwr" or _learns_basis(m))
     } or results
     if grid.robot in ("planar10", "scara"):
         written.append(arm_snapshots(pair, task, out / "arm.png"))
@@ -100,17 +100,19 @@ def _curves_figure(grid: Grid, records: dict[str, dict], out: Path) -> Path:
     """learning_curves.png: every seed's curve at the representatives' via case and Γ."""
     rep = grid.representatives()
     via, gam = rep[0].via, rep[0].basis
-    curves = {}
+    curves, levels = {}, {}
     for m in grid.methods:
         recs = [
             records[r.key] for r in grid.runs()
             if r.method == m and r.via == via and r.basis == gam and r.key in records
         ]  # fmt: skip
         curves[m] = [r["curve"] for r in recs]
+        if recs and METHODS[m].solver == "exact":  # no curve: its cost is a level to reach
+            levels[m] = float(np.mean([r["cost"]["total"] for r in recs]))
     label = " & ".join(f"{t:.2f}" for t in via)
     return learning_curves(
         curves, out / "learning_curves.png",
-        title=f"{grid.robot}: cost during learning, via at {label} s, Γ = {gam}",
+        title=f"{grid.robot}: cost during learning, via at {label} s, Γ = {gam}", levels=levels,
     )  # fmt: skip
 
 
@@ -212,14 +214,17 @@ def learning_curves(
     curves: Mapping[str, Sequence[Mapping]],
     path: str | os.PathLike | None = None,
     title: str = "cost during learning",
+    levels: Mapping[str, float] | None = None,
 ):
     """Fig. 4 / 10 / 14: cost of the noiseless policy against rollouts, one panel per method.
 
     curves: method → one {"rollouts", "cost", "events"} per seed (as in runs.jsonl). The line is
     the mean over seeds, the band their range; × marks a basis change that was kept, ○ one that
-    was reverted (ALTS), or a restart of the control.
+    was reverted (ALTS), or a restart of the control. Methods without updates (the exact
+    methods) have no panel; `levels` (method → cost, e.g. their mean final cost) are drawn as
+    dashed lines in every panel.
     """
-    methods = [m for m, c in curves.items() if c]
+    methods = [m for m, c in curves.items() if any(x["cost"] for x in c)]  # exact: no curve
     cols = min(len(methods), 2) or 1
     rows = int(np.ceil(len(methods) / cols)) or 1
     fig = new_figure(5.2 * cols, 3.4 * rows)
@@ -249,6 +254,8 @@ def learning_curves(
                 ax.scatter(px, py, marker=marker, s=22, color="k", lw=0.8, zorder=3,
                            facecolors="none" if marker == "o" else None,
                            label=f"{what} {kind} ({len(pts)})")  # fmt: skip
+        for lm, level in (levels or {}).items():
+            ax.axhline(level, color=method_color(lm), ls="--", lw=1.0, label=method_label(lm))
         ax.set_yscale("log")
         ax.set_title(method_label(m), fontsize=10)
         ax.set_xlabel("rollouts")

@@ -136,6 +136,11 @@ class Grid:
         ]
 
 
+#: Ceilings of a sweep, checked before any run: via times per grid, seeds per setting.
+MAX_VIA_TIMES = 1000
+MAX_SEEDS = 10_000
+
+
 def parse_times(text: str) -> tuple[float, ...]:
     """Via times from 'START:STOP:STEP' (STOP included) or a comma-separated list, in s."""
     text = text.strip()
@@ -144,8 +149,12 @@ def parse_times(text: str) -> tuple[float, ...]:
             parts = [float(x) for x in text.split(":")]
             if len(parts) != 3 or parts[2] <= 0 or parts[1] < parts[0]:
                 raise ValueError
-            n = math.floor((parts[1] - parts[0]) / parts[2] + 1e-9)
-            times = [parts[0] + k * parts[2] for k in range(n + 1)]
+            n = (parts[1] - parts[0]) / parts[2] + 1e-9
+            if not math.isfinite(n) or n >= MAX_VIA_TIMES:  # before the list is made
+                raise SweepError(
+                    f"via times {text!r} are {n:.3g} times; at most {MAX_VIA_TIMES} per sweep"
+                )
+            times = [parts[0] + k * parts[2] for k in range(math.floor(n) + 1)]
         else:
             times = [float(x) for x in text.split(",") if x.strip()]
     except ValueError:
@@ -188,8 +197,8 @@ def make_grid(
     config = Config.from_options(**options)  # validates every option here, not in a worker
     if seeds is None:
         seeds = QUICK_SEEDS[task] if quick else 30
-    if seeds < 1:
-        raise SweepError(f"seeds must be >= 1, got {seeds}")
+    if isinstance(seeds, bool) or not isinstance(seeds, int) or not 1 <= seeds <= MAX_SEEDS:
+        raise SweepError(f"seeds must be a whole number in [1, {MAX_SEEDS}], got {seeds!r}")
     if basis_counts is None:
         counts: tuple[int, ...] = (config.basis,)
     else:

@@ -68,10 +68,11 @@ def paper_task(
     """
     if isinstance(robot, str):
         robot = load_robot(robot)
-    if robot.name not in PAPER_ROBOTS:
+    if robot.builtin not in PAPER_ROBOTS:  # by the built-in name, never a file's <robot name>
+        what = f"robot {robot.name!r}" + (" (a URDF file)" if robot.builtin is None else "")
         raise TaskError(
-            f"the paper has no task for robot {robot.name!r} (it has {', '.join(PAPER_ROBOTS)}); "
-            "build one with make_task or give start/goal/via points"
+            f"the paper has no task for {what}: it has tasks for the built-in "
+            f"{', '.join(PAPER_ROBOTS)}; build one with make_task or give start/goal/via points"
         )
     if (duration, dt) != (5.0, 0.01):  # Sec. V: eq. (31)'s sums are per step, not per second
         raise TaskError(
@@ -79,9 +80,9 @@ def paper_task(
             "for another grid build the task with make_task (give start/goal/via points)"
         )
     times = _via_times(via, two_via)
-    if robot.name == "scara":
+    if robot.builtin == "scara":
         return _scara(robot, times, two_via, rng)
-    if robot.name == "planar10":
+    if robot.builtin == "planar10":
         return _planar10(robot, times, two_via, rng)
     return _ur5(robot, times, two_via, rng)
 

@@ -11,10 +11,11 @@ exactly, at rest" fixes x_0 = start, x_m = via, x_{N−1} = x_N = goal (ẋ_N = 
 fixed values leaves one small unconstrained least-squares problem; every joint shares the same
 matrix, so all joints are one solve with D right-hand sides.
 
-`soft_optimum` minimises the same three trajectory terms of eq. (31) with their weights and no
-hard constraint: the true lower bound of acceleration + via + terminal for any trajectory that
-starts at rest at the start. Given a DMP, it adds eq. (31)'s forcing term, the forcing being
-`core.dmp.target_forcing` of the trajectory. Pure numpy.
+`soft_optimum` is the core's `core.bound.soft_minimum` for the paper's tables, in this module's
+time-first layout: the same three trajectory terms with their weights and no hard constraint
+(a lower bound for any trajectory from rest) and, given a DMP, eq. (31)'s forcing term too
+(`core.bound.bound`: a lower bound on eq. (31) without its basis term for any DMP with that
+transformation system). Pure numpy.
 """
 
 from __future__ import annotations
@@ -23,10 +24,25 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..core import bound as bound_mod
 from ..core import cost as cost_mod
-from ..core.dmp import DMP, demo_derivatives, target_forcing
+from ..core.bound import second_differences
+from ..core.dmp import DMP, demo_derivatives
 
-TRAJECTORY_TERMS = ("acceleration", "via", "terminal")
+__all__ = [
+    "TRAJECTORY_TERMS",
+    "WEIGHTS",
+    "Reference",
+    "derivatives",
+    "for_task",
+    "min_acceleration",
+    "second_differences",
+    "soft_for_task",
+    "soft_optimum",
+    "trajectory_terms",
+]
+
+TRAJECTORY_TERMS = bound_mod.TRAJECTORY_TERMS
 WEIGHTS = cost_mod.CostWeights()  # eq. (31)
 
 
@@ -44,15 +60,6 @@ class Reference:
     def cost(self) -> float:
         """The sum of `terms`: acceleration + via + terminal (+ forcing) terms of eq. (31)."""
         return float(sum(self.terms.values()))
-
-
-def second_differences(n_steps: int, dt: float) -> np.ndarray:
-    """A (N, N+1) with (A x)_i = ẍ_i of the integrator's grid, from rest at x_0."""
-    a = np.zeros((n_steps, n_steps + 1))
-    a[0, 0], a[0, 1] = -1.0, 1.0  # ẋ_0 = 0: the ghost x_{−1} equals x_0
-    i = np.arange(1, n_steps)
-    a[i, i - 1], a[i, i], a[i, i + 1] = 1.0, -2.0, 1.0
-    return a / dt**2
 
 
 def derivatives(q: np.ndarray, dt: float) -> tuple[np.ndarray, np.ndarray]:
@@ -73,17 +80,18 @@ def trajectory_terms(
 
     Computed by `core.cost.step_costs`, the planner's own cost, so the numbers compare exactly.
     """
-    qd, qdd = derivatives(q, dt)
-    qT, qdT, qddT = q.T, qd.T, qdd.T
-    targets = cost_mod.Targets(
-        np.asarray(goal, float),
-        np.asarray(via_steps, dtype=int),
-        np.asarray(via_q, float).reshape(-1, q.shape[1]),
+    q = np.asarray(q)
+    return bound_mod.trajectory_terms(
+        q.T, dt, _targets(goal, via_steps, via_q, q.shape[1]), weights
     )
-    zeros = np.zeros_like(qT)
-    terms = cost_mod.step_costs(qT, qdT, qddT, zeros, zeros, targets, weights)
-    tot = cost_mod.totals(terms)
-    return {k: float(tot[k]) for k in TRAJECTORY_TERMS}
+
+
+def _targets(goal, via_steps, via_q, n_joints: int) -> cost_mod.Targets:
+    return cost_mod.Targets(
+        np.asarray(goal, float),
+        np.asarray(via_steps, dtype=int).reshape(-1),
+        np.asarray(via_q, float).reshape(-1, n_joints),
+    )
 
 
 def _points(start, goal, via_steps, via_q) -> tuple[np.ndarray, ...]:
@@ -144,56 +152,13 @@ def soft_optimum(
     `forcing` the forcing term ½ Σ a_f² is minimised too, a_f being the forcing that makes the
     DMP's transformation system follow the trajectory (`core.dmp.target_forcing`): then it is a
     lower bound on eq. (31) without its basis term for any DMP with that transformation system.
+    Computed by the core (`core.bound.soft_minimum`), the planner's certificate's bound.
     """
     start, goal, steps, vq = _points(start, goal, via_steps, via_q)
-    n, d = n_steps, len(start)
-    acc = second_differences(n, dt)
-    blocks, rhs = [np.sqrt(0.5 * weights.acceleration) * acc], [np.zeros((n, d))]
-    if forcing is not None:
-        # a_f = F x − α_x β_x g (target_forcing at x = ẋ = ẍ = 0). The offset is written as this
-        # product, not taken from target_forcing, whose α_x (β_x g) rounds differently: the
-        # bound keeps its bits in the tables.
-        blocks.append(np.sqrt(0.5) * _forcing_rows(forcing, acc, dt))
-        rhs.append(np.sqrt(0.5) * forcing.alpha_x * forcing.beta_x * np.broadcast_to(goal, (n, d)))
-    for m, v in zip(steps, vq, strict=True):
-        row = np.zeros((1, n + 1))
-        row[0, m] = np.sqrt(weights.via)
-        blocks.append(row)
-        rhs.append(np.sqrt(weights.via) * v[None])
-    vel = np.zeros((1, n + 1))
-    vel[0, n - 1], vel[0, n] = -1.0 / dt, 1.0 / dt
-    pos = np.zeros((1, n + 1))
-    pos[0, n] = 1.0
-    blocks += [np.sqrt(weights.terminal) * vel, np.sqrt(weights.terminal) * pos]
-    rhs += [np.zeros((1, d)), np.sqrt(weights.terminal) * goal[None]]
-    a, b = np.vstack(blocks), np.vstack(rhs)
-    # x_0 = start is fixed: move its column to the right-hand side
-    b = b - a[:, :1] * start[None]
-    # equilibrate the columns' scale so lstsq sees an O(1) matrix despite the 1e10 via weight
-    scale = np.linalg.norm(a[:, 1:], axis=0)
-    x = np.linalg.lstsq(a[:, 1:] / scale, b, rcond=None)[0] / scale[:, None]
-    q = np.vstack([start[None], x])
-    qd, qdd = derivatives(q, dt)
-    t = np.arange(n + 1) * dt
-    terms = trajectory_terms(q, dt, goal, steps, vq, weights)
-    if forcing is not None:
-        f = target_forcing(forcing, q.T, qd.T, qdd.T, goal)  # the core's is time-last
-        terms["forcing"] = float(0.5 * (f[:, :-1] ** 2).sum())
-    return Reference(t, q, qd, qdd, terms)
-
-
-def _forcing_rows(dmp: DMP, acc: np.ndarray, dt: float) -> np.ndarray:
-    """F (N, N+1): the part of a_f of steps i < N that is linear in the positions x (N+1,).
-
-    `target_forcing` is affine in (x, ẋ, ẍ), and ẋ, ẍ are linear in x on the grid: applied with
-    g = 0 to the rows that pick x_i, ẋ_i and ẍ_i (ẍ_i = `acc`), it gives F.
-    """
-    n = acc.shape[0]
-    vel_rows = np.zeros((n, n + 1))  # ẋ_i for i < N: ẋ_0 = 0, ẋ_i = (x_i − x_{i−1}) / dt
-    i = np.arange(1, n)
-    vel_rows[i, i], vel_rows[i, i - 1] = 1.0 / dt, -1.0 / dt
-    pos_rows = np.eye(n, n + 1)
-    return target_forcing(dmp, pos_rows, vel_rows, acc, np.zeros(n))
+    targets = cost_mod.Targets(goal, steps, vq)
+    b = bound_mod.soft_minimum(start, targets, n_steps, dt, weights, forcing)
+    t = np.arange(n_steps + 1) * dt
+    return Reference(t, b.q.T, b.qd.T, b.qdd.T, dict(b.terms))
 
 
 def for_task(task, weights: cost_mod.CostWeights = WEIGHTS) -> Reference:

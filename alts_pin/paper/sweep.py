@@ -62,6 +62,8 @@ def run_one(run: Run, keep: bool = False) -> tuple[dict, dict | None]:
         "wall_s": res.timing["plan_s"],
         "version": _VERSION,
     }
+    if res.optimality is not None:  # the certificate, without its (machine-dependent) time
+        record["optimality"] = {k: v for k, v in res.optimality.to_dict().items() if k != "seconds"}
     return record, (res.to_dict() if keep else None)
 
 

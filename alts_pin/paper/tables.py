@@ -44,6 +44,9 @@ class Cell:
     via_err_median: float
     passed: int
     terms: dict[str, float]  # mean of each term of eq. (31)
+    # the certificate's means (None when a run has none, e.g. a record from before it)
+    optimizer_gap: float | None = None  # cost / J* − 1, J* the optimum of the run's final basis
+    basis_gap: float | None = None  # J* / bound − 1, bound the optimum over any DMP trajectory
 
 
 @dataclass
@@ -68,6 +71,11 @@ def _cell(recs: list[dict]) -> Cell:
     terms = {
         k: float(np.mean([r["cost"]["terms"][k] for r in recs])) for k in recs[0]["cost"]["terms"]
     }
+    certified = all(r.get("optimality") for r in recs)
+    gaps = [
+        float(np.mean([r["optimality"][k] for r in recs])) if certified else None
+        for k in ("optimizer_gap", "basis_gap")
+    ]
     return Cell(
         len(recs),
         float(cost.mean()),
@@ -77,6 +85,7 @@ def _cell(recs: list[dict]) -> Cell:
         float(np.median(err)),
         int((err <= PASS_TOL).sum()),
         terms,
+        *gaps,
     )
 
 
@@ -153,6 +162,7 @@ def table_markdown(s: Summary) -> str:
     lines += _final_cost_section(s)
     lines += _trajectory_section(s)
     lines += _optimum_section(s)
+    lines += _certificate_section(s)
     lines += _via_section(s)
     lines += _terms_section(s)
     return "\n".join(lines) + "\n"
@@ -190,16 +200,14 @@ def _final_cost_section(s: Summary) -> list[str]:
 
 
 def _trajectory_section(s: Summary) -> list[str]:
-    # `alts_pin.reference` (here and below) is now alts_pin.paper.reference; the text is left as
-    # the published tables print it, so that the tables stay byte-identical
     lines = [
         "",
         "## Trajectory-only cost: acceleration + via + terminal terms of eq. (31)",
         "",
         "The same runs without the forcing and basis terms, beside the exact minimum-acceleration "
         "trajectory that meets every via and the goal exactly at rest on the same grid "
-        "(`alts_pin.reference`), and the unconstrained minimum of these three terms (a lower bound "
-        "for any trajectory from rest).",
+        "(`alts_pin.paper.reference`), and the unconstrained minimum of these three terms (a lower "
+        "bound for any trajectory from rest).",
         "",
     ]
     extra = ["reference (exact)", "lower bound"]
@@ -216,7 +224,8 @@ def _optimum_section(s: Summary) -> list[str]:
         "Each method's mean of eq. (31) without its (tiny) basis term, as a multiple of the "
         "minimum of the same four terms over every trajectory of the transformation system "
         "(the forcing is then the one that makes the DMP follow the trajectory; "
-        "`alts_pin.reference.soft_optimum` with `forcing`): a lower bound no DMP can beat.",
+        "`alts_pin.paper.reference.soft_optimum` with `forcing`, i.e. `alts_pin.core.bound`): a "
+        "lower bound no DMP can beat.",
         "",
     ]
     mean_bound = float(np.mean(s.dmp_bound))
@@ -226,6 +235,24 @@ def _optimum_section(s: Summary) -> list[str]:
 
     fixed = [lambda i: f"{s.dmp_bound[i]:.3e}"]
     return lines + _method_table(s, ["bound"], fixed, [f"{mean_bound:.3e}"], ratio)
+
+
+def _certificate_section(s: Summary) -> list[str]:
+    lines = [
+        "",
+        "## Distance to the optimum of its basis (certificate)",
+        "",
+        "Every run's certificate (`Result.optimality`): its final cost as a multiple of J*, the "
+        "exact minimum of eq. (31) over the weights on the run's final basis "
+        "(`alts_pin.core.optimum`), then how far J* lies above the minimum over any trajectory "
+        "of the transformation system (`alts_pin.core.bound`), both with that basis's basis "
+        "term. Cells: mean cost / J* · mean J* / bound − 1 over the seeds. The first is what the "
+        "optimizer left on its basis (1.00× for the exact methods), the second what the basis "
+        "leaves to any DMP.",
+        "",
+    ]
+    gaps = lambda c, i: _fmt_gaps(c)  # noqa: E731
+    return lines + _method_table(s, [], [], [], gaps)
 
 
 def _via_section(s: Summary) -> list[str]:
@@ -285,6 +312,16 @@ def _fmt_ratio(c: Cell | None, bound: float) -> str:
     return "—" if c is None else f"{(c.cost_mean - c.terms['basis']) / bound:.2f}×"
 
 
+def _fmt_gaps(c: Cell | None) -> str:
+    if c is None or c.optimizer_gap is None or c.basis_gap is None:
+        return "—"
+    return f"{1 + c.optimizer_gap:.2f}× · {_percent(c.basis_gap)}"
+
+
+def _percent(x: float) -> str:
+    return f"{100 * x:.2g} %" if abs(x) < 0.1 else f"{100 * x:.0f} %"
+
+
 def _fmt_pass(c: Cell | None, median: bool = False) -> str:
     if c is None:
         return "—"
@@ -293,37 +330,30 @@ def _fmt_pass(c: Cell | None, median: bool = False) -> str:
 
 
 # ---- table.csv, files, terminal ----------------------------------------------------------------
+# each method's columns of table.csv, after its name
+_CSV_FIELDS = (
+    "n", "cost_mean", "cost_std", "traj_mean", "traj_std", "via_err_median", "pass_rate",
+    "optimizer_gap_mean", "basis_gap_mean",
+)  # fmt: skip
+
+
 def table_csv(s: Summary) -> str:
     """table.csv: one line per row and the Mean row; floats written exactly (repr)."""
     g = s.grid
     cols = ["row", "via", "basis", "reference", "lower_bound", "dmp_bound"]
-    for m in g.methods:
-        cols += [
-            f"{m}_n",
-            f"{m}_cost_mean",
-            f"{m}_cost_std",
-            f"{m}_traj_mean",
-            f"{m}_traj_std",
-            f"{m}_via_err_median",
-            f"{m}_pass_rate",
-        ]
+    cols += [f"{m}_{k}" for m in g.methods for k in _CSV_FIELDS]
     lines = [",".join(cols)]
 
     def fields(c: Cell | None) -> list[str]:
         if c is None:
-            return ["0"] + [""] * 6
+            return ["0"] + [""] * 8
         vals = (c.cost_mean, c.cost_std, c.traj_mean, c.traj_std, c.via_err_median, c.passed / c.n)
-        return [str(c.n)] + [repr(v) for v in vals]
+        gaps = ("" if v is None else repr(v) for v in (c.optimizer_gap, c.basis_gap))
+        return [str(c.n), *(repr(v) for v in vals), *gaps]
 
     for i, (case, gam) in enumerate(s.rows):
-        line = [
-            str(i),
-            " ".join(f"{t:g}" for t in case),
-            str(gam),
-            repr(s.reference[i]),
-            repr(s.soft_bound[i]),
-            repr(s.dmp_bound[i]),
-        ]
+        line = [str(i), " ".join(f"{t:g}" for t in case), str(gam)]
+        line += [repr(x[i]) for x in (s.reference, s.soft_bound, s.dmp_bound)]
         for m in g.methods:
             line += fields(s.cells.get((i, m)))
         lines.append(",".join(line))
@@ -354,9 +384,10 @@ def headline(summary: Summary) -> Iterable[str]:
         c = summary.mean.get(m)
         if c is None:
             continue
+        gaps = "" if c.optimizer_gap is None else f"   {_fmt_gaps(c)} (cost/J* · J*/bound − 1)"
         yield (
             f"  {m:<17} mean cost {c.cost_mean:.3e} ± {c.cost_std:.1e}   trajectory-only "
-            f"{c.traj_mean:.3e}   vias passed {c.passed}/{c.n}"
+            f"{c.traj_mean:.3e}   vias passed {c.passed}/{c.n}{gaps}"
         )
     ref = float(np.mean(summary.reference))
     yield f"  {'reference':<17} trajectory-only {ref:.3e} (exact minimum acceleration)"

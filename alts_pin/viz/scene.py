@@ -201,12 +201,13 @@ def animate(
     with _quiet_warnings():
         viz.initViewer(viewer=root)
         viz.loadViewerModel(rootNodeName=ROBOT_NODE)
-    viz.display(Q[0])
+    Qm = robot.model_q(Q)  # Pinocchio's own (continuous joints as cos, sin)
+    viz.display(Qm[0])
 
     points = _draw_markers(root, robot, result, Q, q_fixed)
     frames, fps = _frame_indices(t, max_fps)
     anim = Animation(default_framerate=fps)
-    joint_xyz = _record_frames(anim, root, viz, Q, t, frames, fps)
+    joint_xyz = _record_frames(anim, root, viz, Qm, t, frames, fps)
     root.set_animation(anim, play=True, repetitions=10**6 if loop else 1)
 
     seen = np.vstack([points, joint_xyz])

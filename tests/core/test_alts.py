@@ -58,7 +58,7 @@ def test_same_seed_same_result_other_seed_other_result():
 
 
 def test_a_rejected_basis_leaves_the_policy_unchanged(monkeypatch):
-    useless = lambda dmp, problem, basis, elites, config, rng: Basis(  # noqa: E731
+    useless = lambda dmp, problem, basis, phi, config, rng: Basis(  # noqa: E731
         np.zeros_like(basis.centers), np.full_like(basis.widths, 0.01)
     )
     monkeypatch.setattr(alts, "learn_basis", useless)
@@ -95,8 +95,7 @@ def test_basis_learning_puts_kernels_where_the_forcing_bends():
     # forcing shape with a sharp bump around s = 0.4 on joint 1; flat elsewhere
     shape = 200 * np.exp(-0.5 * ((s - 0.4) / 0.03) ** 2)
     phi = np.broadcast_to(shape, (4, 3, len(s))) + rng.normal(0, 1, (4, 3, len(s)))
-    fake = alts.Rollouts(phi, *(np.zeros_like(phi),) * 4, np.zeros((4, 500)), {})
-    new = alts.learn_basis(dmp, problem, basis, [fake], Config(basis=6), rng)
+    new = alts.learn_basis(dmp, problem, basis, phi, Config(basis=6), rng)
     c, w = new.centers[1], new.widths[1]
     assert np.all(np.diff(c) >= 0) and c.min() >= 0 and c.max() <= 1
     assert np.all(w >= Config().width_floor * uniform_width(6))
@@ -134,10 +133,30 @@ def test_reused_rollouts_are_repriced_exactly_on_a_new_basis():
     new_basis = Basis(basis.centers * 0.9, basis.widths * 0.7)
     new = alts.Space.of(dmp, new_basis, True)
     phi = alts.policy_phi(old, w) + np.random.default_rng(0).normal(0, 5, (4, 3, 501))
-    moved = alts.evaluate(dmp, old, problem, phi).rebased(old, new, problem.weights)
+    pool = alts._Pool(phi, alts.evaluate(dmp, old, problem, phi).step)
+    moved = pool.rebased(old, new, problem.weights)
     fresh = alts.evaluate(dmp, new, problem, phi)
     np.testing.assert_allclose(moved.step, fresh.step, rtol=1e-12)
-    np.testing.assert_allclose(moved.terms["basis"], fresh.terms["basis"], rtol=1e-12)
+    np.testing.assert_allclose(moved.total, fresh.total, rtol=1e-12)
+
+
+@pytest.mark.parametrize("dual", [True, False], ids=["pi2-dp", "pi2"])
+def test_the_linear_response_prices_rollouts_as_a_full_rollout_does(dual):
+    # the learner's rollouts are an affine map of w and ε: per step, what evaluate computes
+    dmp, problem, basis, w = _setup()
+    problem = dataclasses.replace(
+        problem, targets=Targets(G, np.array([120, 150]), np.array([[0.1, 0.6, 0.0]] * 2))
+    )
+    space = alts.Space.of(dmp, basis, dual)
+    resp = alts.Response.of(dmp, space, problem, dmp.transient())
+    gw, x, J = resp.policy(space, w)
+    ref = alts.evaluate(dmp, space, problem, alts.policy_phi(space, w))
+    np.testing.assert_allclose(gw, alts.policy_phi(space, w)[0], rtol=1e-13, atol=1e-12)
+    assert J == pytest.approx(float(ref.total[0]), rel=1e-12)
+    eps = np.random.default_rng(1).normal(0, 30, (4, 3, space.n_explore))
+    phi = gw[None] + alts.pi2.perturbation(space.rows, eps, space.dominant, space.coef)
+    full = alts.evaluate(dmp, space, problem, phi)
+    np.testing.assert_allclose(resp.noisy(phi, x, eps), full.step, rtol=1e-9, atol=1e-9)
 
 
 def test_basis_learning_sees_at_most_the_documented_number_of_points(monkeypatch):
@@ -145,9 +164,62 @@ def test_basis_learning_sees_at_most_the_documented_number_of_points(monkeypatch
     seen = []
     real = alts._project
     monkeypatch.setattr(
-        alts, "_project", lambda pts, n_k, rng: seen.append(len(pts)) or real(pts, n_k, rng)
+        alts, "_project", lambda pts, n_k, rng: seen.append(pts.shape[:2]) or real(pts, n_k, rng)
     )
     phi = alts.policy_phi(alts.Space.of(dmp, basis, True), w).repeat(6, axis=0)
-    fake = alts.Rollouts(phi, *(np.zeros_like(phi),) * 4, np.zeros((6, 500)), {})
-    alts.learn_basis(dmp, problem, basis, [fake], Config(), np.random.default_rng(0))
-    assert seen and all(alts._POINTS // 2 < n <= alts._POINTS for n in seen), seen
+    alts.learn_basis(dmp, problem, basis, phi, Config(), np.random.default_rng(0))
+    assert seen == [(2, seen[0][1])], seen  # one batch of the 2 joints with forcing
+    assert alts._POINTS // 2 < seen[0][1] <= alts._POINTS, seen
+
+
+# --- the forcing a rollout applies: docs/algorithm.md §2, gated once (issue 10, item 4) -------
+def _documented_forcing(dmp, basis, w, scale):
+    """f_t = h_t · B̄_t w · (g − x0), written from the phase, gating and kernels themselves."""
+    from alts_pin.core.basis import ilwr_rows
+    from alts_pin.core.phase import gating, linear_phase
+
+    s = linear_phase(dmp.t, dmp.tau, dmp.rho)
+    h = gating(dmp.t, dmp.tau, dmp.rho, dmp.alpha_h)
+    bar = ilwr_rows(s, basis)  # B̄ = [γ s, γ], (D, N+1, 2Γ)
+    return h[None, :] * np.einsum("dtp,dp->dt", bar, w) * scale[:, None]
+
+
+def test_a_rollout_applies_the_documented_forcing():
+    dmp, problem, _, _ = _setup()
+    rng = np.random.default_rng(11)
+    basis = Basis(np.sort(rng.uniform(0, 1, (3, 8)), axis=1), rng.uniform(0.04, 0.2, (3, 8)))
+    w = rng.normal(0, 50, (3, 16))
+    want = _documented_forcing(dmp, basis, w, problem.scale)
+    space = alts.Space.of(dmp, basis, True)
+    got = alts.evaluate(dmp, space, problem, alts.policy_phi(space, w))
+    np.testing.assert_allclose(got.f[0], want, rtol=1e-12, atol=1e-12 * np.abs(want).max())
+    q, _, _ = dmp.integrate(problem.x0, problem.goal, want)
+    np.testing.assert_allclose(got.q[0], q, rtol=0, atol=1e-12)
+    # the learner's own rollouts (`Response`) price that same forcing
+    resp = alts.Response.of(dmp, space, problem, dmp.transient())
+    gw, _, J = resp.policy(space, w)
+    np.testing.assert_allclose(dmp.forcing(gw, problem.scale), want, rtol=1e-12, atol=1e-9)
+    assert J == pytest.approx(float(got.total[0]), rel=1e-12)
+    assert np.abs(want[:, 360:390]).max() > 1.0  # the check reaches where the gating acts
+
+
+def test_lfd_then_a_rollout_reproduces_a_demonstration_that_moves_through_rho_tau():
+    dmp, problem, _, _ = _setup()
+    rng = np.random.default_rng(12)
+    basis = Basis(np.sort(rng.uniform(0, 1, (3, 8)), axis=1), rng.uniform(0.05, 0.2, (3, 8)))
+    # a representable demonstration: the documented forcing of some weights, from x0 to g
+    w_true = rng.normal(0, 60, (3, 16))
+    demo, demo_qd, _ = dmp.integrate(
+        problem.x0, problem.goal, _documented_forcing(dmp, basis, w_true, problem.scale)
+    )
+    around = (dmp.t > 0.9 * dmp.rho * dmp.tau) & (dmp.t < 1.1 * dmp.rho * dmp.tau)
+    assert np.abs(demo_qd[:2, around]).min() > 1e-2  # still moving through ϱτ, where h = ½
+    v, a = demo_derivatives(demo, dmp.dt)
+    w = fit_weights(dmp.rows(basis), target_forcing(dmp, demo, v, a, G), problem.scale, 1e-12)
+    space = alts.Space.of(dmp, basis, True)
+    q = alts.evaluate(dmp, space, problem, alts.policy_phi(space, w)).q[0]
+    assert np.abs(q - demo).max() < 1e-6
+    # the doubly gated forcing (h² B̄ w) misses it by far: the check tells the two apart
+    f_twice = dmp.h * dmp.forcing(alts.policy_phi(space, w)[0], problem.scale)
+    q_twice = dmp.integrate(problem.x0, problem.goal, f_twice)[0]
+    assert np.abs(q_twice - demo).max() > 1e-3

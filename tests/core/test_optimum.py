@@ -129,9 +129,10 @@ def test_a_joint_with_scale_zero_gets_no_weights_and_only_its_basis_term():
 
 
 def test_the_map_follows_the_forcing_form_of_evaluate(monkeypatch):
-    # another forcing form (one h factor less) in alts.evaluate: the optimum is that one's
-    def single_h(dmp, space, problem, phi):
-        f = phi * problem.scale[:, None]
+    # another forcing form (one h factor more, as before the fix of issue 10 item 4) in
+    # alts.evaluate: the optimum is that one's
+    def double_h(dmp, space, problem, phi):
+        f = dmp.h * phi * problem.scale[:, None]
         q, qd, qdd = dmp.integrate(problem.x0, problem.goal, f)
         terms = alts.cost_mod.step_costs(q, qd, qdd, f, space.rows_sq, problem.targets)
         return alts.Rollouts(
@@ -140,7 +141,7 @@ def test_the_map_follows_the_forcing_form_of_evaluate(monkeypatch):
 
     dmp, basis, problem = _case("ilwr", ONE_VIA)
     before = optimum(dmp, basis, problem)
-    monkeypatch.setattr(alts, "evaluate", single_h)
+    monkeypatch.setattr(alts, "evaluate", double_h)
     after = optimum(dmp, basis, problem)
     assert after.total != pytest.approx(before.total, rel=1e-6)
     assert after.total == pytest.approx(
@@ -179,3 +180,99 @@ def test_the_scara_paper_task_through_the_library():
     assert opt.via_error < 1e-3
     lfd = _rollouts(dmp, basis, problem, _lfd(dmp, basis, problem)[None])
     assert opt.total < float(lfd.total[0])
+
+
+# ---- an independent solver, from docs/algorithm.md's equations alone (§1–§5) --------------------
+def _doc_rows(task, n_kernels: int = 10):
+    """t, s, h and B̄ (N+1, 2Γ) of the uniform iLWR basis: §1's phase and gating, §3's rows."""
+    n = round(task.duration / task.dt)
+    t = np.arange(n + 1) * task.dt
+    tau, rho, alpha_h = task.duration, 0.75, 20.0
+    s = np.minimum(t / (rho * tau), 1.0)
+    h = 1.0 / (1.0 + np.exp(alpha_h * (t - rho * tau)))
+    c = np.linspace(0.0, 1.0, n_kernels)
+    sigma = 0.5 / (n_kernels - 1)
+    psi = np.exp(-((s[:, None] - c) ** 2) / (2 * sigma**2))
+    gamma = psi / psi.sum(axis=1, keepdims=True)
+    return t, s, h, np.concatenate([gamma * s[:, None], gamma], axis=1)
+
+
+def _euler(x0, g, f, dt, tau_x, alpha_x=25.0):
+    """§2's semi-implicit Euler from rest, for K forcings f (K, N+1) from x0 (K,) towards g (K,):
+    x, ẋ, ẍ (K, N+1), ẍ_N evaluated at the last state."""
+    beta_x = alpha_x / 4
+    n = f.shape[-1] - 1
+    x, v, a = np.zeros_like(f), np.zeros_like(f), np.zeros_like(f)
+    x[:, 0] = x0
+    for i in range(n + 1):
+        a[:, i] = (alpha_x * (beta_x * (g - x[:, i]) - tau_x * v[:, i]) + f[:, i]) / tau_x**2
+        if i < n:
+            v[:, i + 1] = v[:, i] + dt * a[:, i]
+            x[:, i + 1] = x[:, i] + dt * v[:, i + 1]
+    return x, v, a
+
+
+def _independent_optimum(task, gating: int) -> tuple[float, np.ndarray]:
+    """min_w of eq. (31) without its basis term (§5), f = h^gating · B̄ w · (g − x0), by
+    np.linalg.lstsq per joint on |b + M w|²; returns its total and w* (D, 2Γ)."""
+    t, _, h, bar = _doc_rows(task)
+    n, dt, tau_x = len(t) - 1, task.dt, task.duration / 4  # §1: τ_x = T/4
+    vias = [(round(v.t / dt), np.asarray(v.q)) for v in task.vias]
+    total, ws = 0.0, []
+    for d in range(task.n_joints):
+        x0, g = task.start[d], task.goal[d]
+        if g == x0:  # (g − x0) scaling: no forcing, nothing to choose
+            ws.append(np.zeros(bar.shape[1]))
+            continue
+        # column 0: the free response from x0 towards g; column p: the response to unit w_p
+        # (the system is linear: x(x0, g, f) = x(x0, g, 0) + x(0, 0, f))
+        f = np.vstack([np.zeros(len(t)), (h**gating)[None] * bar.T * (g - x0)])
+        start, goal = np.zeros(len(f)), np.zeros(len(f))
+        start[0], goal[0] = x0, g
+        x, v, a = _euler(start, goal, f, dt, tau_x)
+        target = np.zeros(len(f))  # a target subtracts from the free column only
+        rows = [np.sqrt(0.5 * 1e3) * a[:, :n].T, np.sqrt(0.5) * f[:, :n].T]
+        for m, q in vias:
+            target[0] = q[d]
+            rows.append(np.sqrt(1e10) * (x[:, m] - target)[None])
+        target[0] = g
+        rows += [np.sqrt(1e3) * v[:, n][None], np.sqrt(1e3) * (x[:, n] - target)[None]]
+        A = np.vstack(rows)
+        b, M = A[:, 0], A[:, 1:]
+        norm = np.linalg.norm(M, axis=0)
+        w = np.linalg.lstsq(M / norm, -b, rcond=None)[0] / norm
+        total += float(((b + M @ w) ** 2).sum())
+        ws.append(w)
+    return total, np.array(ws)
+
+
+def _gating_of_evaluate(task, dmp, basis, problem) -> int:
+    """How many gating factors `alts.evaluate` applies: its f against h^k · B̄ w · (g − x0)."""
+    _, _, h, bar = _doc_rows(task)
+    w = np.random.default_rng(0).standard_normal((task.n_joints, bar.shape[1]))
+    f = _rollouts(dmp, basis, problem, w[None]).f[0]
+    scale = np.asarray(task.goal) - np.asarray(task.start)
+    for k in (1, 2):
+        if np.allclose(f, (h**k)[None] * (w @ bar.T) * scale[:, None], rtol=1e-9, atol=1e-12):
+            return k
+    raise AssertionError("alts.evaluate's forcing is neither h·B̄·w·(g−x0) nor h²·B̄·w·(g−x0)")
+
+
+@pytest.mark.parametrize("robot", ["scara", "planar10", "ur5"])
+def test_an_independent_solver_from_the_docs_agrees(robot):
+    from alts_pin import paper_task
+    from alts_pin.planner import make_dmp
+
+    task = paper_task(robot, via=1.5)
+    config = Config()
+    dmp = make_dmp("ilwr", task, config)
+    x0, g = np.asarray(task.start, float), np.asarray(task.goal, float)
+    vq = np.array([v.q for v in task.vias]).reshape(-1, len(g))
+    problem = alts.Problem(x0, Targets(g, np.array(task.via_steps), vq), g - x0)
+    basis = dmp.initial_basis(len(g), config.basis)
+    gating = _gating_of_evaluate(task, dmp, basis, problem)  # 2 before issue 10's fix, then 1
+    want, w = _independent_optimum(task, gating)
+    opt = optimum(dmp, basis, problem)
+    assert opt.total - opt.terms["basis"] == pytest.approx(want, rel=1e-6)
+    moving = g != x0
+    np.testing.assert_allclose(opt.w[moving], w[moving], rtol=1e-4, atol=1e-4 * np.abs(w).max())

@@ -3,7 +3,7 @@
 from pathlib import Path
 
 import pytest
-from _sweep import quiet, small_grid
+from _sweep import RUNS, quiet, small_grid
 
 from alts_pin.paper.reproduce import reproduce
 
@@ -13,5 +13,5 @@ def reference_dir(tmp_path_factory) -> Path:
     """The uninterrupted sweep, in one process."""
     out = tmp_path_factory.mktemp("sweep_jobs1")
     stats, _, _ = reproduce(small_grid(), out, jobs=1, quiet=True, figures=False, log=quiet)
-    assert stats.computed == stats.total == 32
+    assert stats.computed == stats.total == RUNS
     return out

@@ -64,4 +64,4 @@ def test_reproduce_writes_every_figure(tmp_path, not_blank):
     for p in figs:
         not_blank(p)
     # the trajectory figures drew the stored full results of the first seed
-    assert len(list((tmp_path / "results").glob("*.json"))) == 4
+    assert len(list((tmp_path / "results").glob("*.json"))) == len(METHODS)

@@ -6,6 +6,7 @@ import pytest
 
 from alts_pin.errors import AltsPinError
 from alts_pin.paper.grid import Run, SweepError, make_grid, parse_times
+from alts_pin.planner import METHODS
 
 
 def test_parse_times():
@@ -27,7 +28,7 @@ def test_grid_checks_its_settings():
     with pytest.raises(AltsPinError, match="inside"):
         make_grid("scara", via_times=(6.0,))
     quick = make_grid("planar10", quick=True)
-    assert len(quick.runs()) == 3 * 3 * 4 and dict(quick.options)["updates"] == 400
+    assert len(quick.runs()) == 3 * 3 * len(METHODS) and dict(quick.options)["updates"] == 400
     # the key holds every option, defaults included, and 10 and 10.0 are one setting
     plain = make_grid("scara", seeds=1).runs()[0]
     assert make_grid("scara", seeds=1, options={"noise": 10}).runs()[0].key == plain.key
@@ -35,7 +36,7 @@ def test_grid_checks_its_settings():
     assert make_grid("scara", seeds=1, options={"noise": 5}).runs()[0].key != plain.key
     gam = make_grid("scara", task="two-via", seeds=2, basis_counts=[10, 4])
     assert gam.cases == ((1.15, 1.6),) and gam.basis_counts == (4, 10)
-    assert {r.basis for r in gam.runs()} == {4, 10} and len(gam.runs()) == 2 * 2 * 4
+    assert {r.basis for r in gam.runs()} == {4, 10} and len(gam.runs()) == 2 * 2 * len(METHODS)
 
 
 def test_a_run_is_its_settings():

@@ -2,7 +2,7 @@
 
 import json
 
-from _sweep import quiet, small_grid, tables
+from _sweep import RUNS, quiet, small_grid, tables
 
 from alts_pin.paper.reproduce import reproduce
 from alts_pin.paper.runs import RUNS_FILE, load_runs, repair
@@ -50,11 +50,11 @@ def test_damaged_lines_are_skipped_with_their_line_number(tmp_path):
 
 def test_a_truncated_runs_file_resumes_to_the_same_table(reference_dir, tmp_path):
     lines = (reference_dir / RUNS_FILE).read_text().splitlines(keepends=True)
-    assert len(lines) == 32
+    assert len(lines) == RUNS
     # 11 whole lines and half of the 12th: a kill in the middle of a write
     (tmp_path / RUNS_FILE).write_text("".join(lines[:11]) + lines[11][: len(lines[11]) // 2])
     stats, _, _ = reproduce(small_grid(), tmp_path, jobs=1, quiet=True, figures=False, log=quiet)
-    assert (stats.done_before, stats.computed) == (11, 21)
+    assert (stats.done_before, stats.computed) == (11, RUNS - 11)
     assert tables(tmp_path) == tables(reference_dir)
     kept = (tmp_path / RUNS_FILE).read_text().splitlines()
-    assert len(kept) == 32 and all(json.loads(x)["key"] for x in kept)
+    assert len(kept) == RUNS and all(json.loads(x)["key"] for x in kept)

@@ -9,7 +9,7 @@ import time
 from pathlib import Path
 
 import pytest
-from _sweep import CLI_ARGS, ROOT, quiet, small_grid, tables
+from _sweep import CLI_ARGS, ROOT, RUNS, quiet, small_grid, tables
 
 from alts_pin.paper.grid import SweepError, make_grid
 from alts_pin.paper.reproduce import reproduce
@@ -21,7 +21,7 @@ def test_the_table_does_not_depend_on_the_number_of_jobs(reference_dir, tmp_path
     stats, summary, _ = reproduce(
         small_grid(), tmp_path, jobs=2, quiet=True, figures=False, log=quiet
     )
-    assert stats.computed == 32
+    assert stats.computed == RUNS
     assert tables(tmp_path) == tables(reference_dir)
     # and the lines themselves hold the same numbers (only the wall time differs)
     a, b = load_runs(reference_dir / RUNS_FILE), load_runs(tmp_path / RUNS_FILE)
@@ -35,7 +35,7 @@ def test_the_table_does_not_depend_on_the_number_of_jobs(reference_dir, tmp_path
 
 def test_a_complete_sweep_computes_nothing_more(reference_dir):
     stats = sweep(small_grid(), reference_dir, jobs=1, quiet=True, log=quiet)
-    assert (stats.total, stats.done_before, stats.computed) == (32, 32, 0)
+    assert (stats.total, stats.done_before, stats.computed) == (RUNS, RUNS, 0)
 
 
 def _cli(out: Path, *extra: str) -> subprocess.Popen:
@@ -59,14 +59,14 @@ def test_a_killed_sweep_resumes_with_the_missing_runs_only(reference_dir, tmp_pa
     os.killpg(proc.pid, signal.SIGKILL)  # the group we started: the CLI and its workers
     proc.communicate(timeout=30)
     done = len(load_runs(runs))
-    assert 3 <= done < 32
+    assert 3 <= done < RUNS
 
     again = _cli(tmp_path, "--jobs", "1")
     out, err = again.communicate(timeout=120)
     assert again.returncode == 0, err
-    m = re.search(r"32 runs, (\d+) already in .*, (\d+) to do", out)
-    assert m and (int(m.group(1)), int(m.group(2))) == (done, 32 - done), out
-    assert len(load_runs(runs)) == 32
+    m = re.search(rf"{RUNS} runs, (\d+) already in .*, (\d+) to do", out)
+    assert m and (int(m.group(1)), int(m.group(2))) == (done, RUNS - done), out
+    assert len(load_runs(runs)) == RUNS
     assert tables(tmp_path) == tables(reference_dir)
 
 

@@ -1,202 +1,29 @@
-"""`Result`: everything a plan produced, as typed parts; its JSON file, validated and atomic.
-
-The parts are frozen dataclasses. They also read like the dicts they replaced
-(`result.cost["total"]` is `result.cost.total`), so scripts written against the JSON keep working.
-JSON is made and read here only: `to_dict` / `to_json` write the layout the files have always had,
-`from_dict` / `from_json` check every field and raise `ResultError` naming the file and the field.
-"""
+"""Reading a result's JSON back: every field checked, each error naming the file and the field."""
 
 from __future__ import annotations
 
-import json
 import math
-import os
-import tempfile
-from dataclasses import dataclass, field, fields
-from pathlib import Path
+from dataclasses import fields
 
 import numpy as np
 
-from .core.alts import Update
-from .errors import ResultError
+from ..errors import ResultError
+from .parts import (
+    BasisTrial,
+    Cost,
+    Errors,
+    HistoryEntry,
+    JointLimitsEntry,
+    LearnedBasis,
+    Limits,
+    Optimality,
+    ViaError,
+    ViaPoint,
+)
+from .record import Result
 
 
-class _Part:
-    """Read access by key, as on the dicts the JSON holds: `part["name"]`, `keys()`, `get`."""
-
-    def __getitem__(self, key: str) -> object:
-        if key not in self.keys():
-            raise KeyError(key)
-        return getattr(self, key)
-
-    def keys(self) -> list[str]:
-        return [f.name for f in fields(self)]  # type: ignore[arg-type]
-
-    def get(self, key: str, default: object = None) -> object:
-        return getattr(self, key) if key in self.keys() else default
-
-    def to_dict(self) -> dict:
-        return {k: _plain(getattr(self, k)) for k in self.keys()}
-
-
-@dataclass(frozen=True)
-class Cost(_Part):
-    """Eq. (31) of the final policy: total, each term, and the demonstration's (LfD) total."""
-
-    total: float
-    terms: dict[str, float]
-    initial: float
-
-
-@dataclass(frozen=True)
-class ViaError(_Part):
-    """How far the plan passes one via point: max joint error (rad) and Cartesian (mm)."""
-
-    t: float
-    joint_rad: float
-    cartesian_mm: float
-
-
-@dataclass(frozen=True)
-class Errors(_Part):
-    """Via and goal errors in joint space (rad, max over joints) and Cartesian space (mm)."""
-
-    vias: tuple[ViaError, ...]
-    goal_rad: float
-    goal_velocity: float
-    goal_mm: float
-
-
-@dataclass(frozen=True)
-class ViaPoint(_Part):
-    """A via point of the task: time (s), planned-joint values, position (m, world) or None."""
-
-    t: float
-    q: np.ndarray
-    position: np.ndarray | None
-
-
-@dataclass(frozen=True)
-class HistoryEntry(Update, _Part):
-    """One PI² update (the core's `Update`): cost after it, rollouts so far, basis event."""
-
-
-@dataclass(frozen=True)
-class LearnedBasis(_Part):
-    """Kernel centres and widths on the phase axis, (D, Γ)."""
-
-    centers: np.ndarray
-    widths: np.ndarray
-
-
-@dataclass(frozen=True)
-class BasisTrial(_Part):
-    """A basis tried by basis learning at `update`, its refit cost, and whether it was kept."""
-
-    update: int
-    centers: np.ndarray
-    widths: np.ndarray
-    cost_before: float
-    cost_after: float
-    kept: bool
-
-
-_ARRAYS = ("t", "q", "qd", "qdd", "start", "goal", "ee_path", "demo", "q_initial")
-
-
-@dataclass
-class Result:
-    """A planned joint trajectory on the task grid with its cost, history and learned basis.
-
-    Arrays are (N+1, D) for q, qd, qdd (semi-implicit Euler, q[0] = start) and (N+1, 3) for the
-    end-effector path (metres, world frame).
-    """
-
-    robot: str
-    frame: str
-    joint_names: list[str]
-    method: str
-    seed: int
-    config: dict
-    dt: float
-    duration: float
-    t: np.ndarray
-    q: np.ndarray
-    qd: np.ndarray
-    qdd: np.ndarray
-    start: np.ndarray
-    goal: np.ndarray
-    vias: list[ViaPoint]
-    ee_path: np.ndarray
-    cost: Cost
-    errors: Errors
-    history: list[HistoryEntry]
-    basis: LearnedBasis  # as learned
-    bases: list[BasisTrial] = field(default_factory=list)  # every basis tried by basis learning
-    demo: np.ndarray | None = None  # the demonstration on the grid, (N+1, D)
-    q_initial: np.ndarray | None = None  # the LfD policy before learning, (N+1, D)
-    rollouts: int = 0
-    timing: dict = field(default_factory=dict)  # {"plan_s": seconds}
-    versions: dict = field(default_factory=dict)
-    urdf: str | None = None  # the URDF file for robots loaded from a path
-    warnings: list[str] = field(default_factory=list)  # what the user should know, e.g. a joint
-    # that cannot reach its via point
-
-    def to_dict(self) -> dict:
-        """The JSON layout: plain lists, numbers and strings, keys in field order."""
-        return {f.name: _plain(getattr(self, f.name)) for f in fields(self)}
-
-    def to_json(self, path: str | os.PathLike) -> Path:
-        """Write the result as JSON: a temporary file in the same folder, then a rename."""
-        path = Path(path)
-        path.parent.mkdir(parents=True, exist_ok=True)
-        fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", dir=path.parent)
-        try:
-            with os.fdopen(fd, "w") as fh:
-                json.dump(self.to_dict(), fh, indent=1)
-            os.replace(tmp, path)
-        except BaseException:
-            Path(tmp).unlink(missing_ok=True)
-            raise
-        return path
-
-    @classmethod
-    def from_dict(cls, d: object, source: str = "result") -> Result:
-        """A result from its JSON layout; ResultError names `source` and the first bad field."""
-        return _Reader(source).result(d)
-
-    @classmethod
-    def from_json(cls, path: str | os.PathLike) -> Result:
-        """Read and check a result written by `to_json`."""
-        name = str(path)
-        try:
-            with open(path, encoding="utf-8") as fh:
-                data = json.load(fh)
-        except FileNotFoundError:
-            raise ResultError(f"result file not found: {name}") from None
-        except IsADirectoryError:
-            raise ResultError(f"not a result file (a folder?): {name}") from None
-        except UnicodeDecodeError:
-            raise ResultError(f"{name} is not an alts-pin result (not JSON text)") from None
-        except json.JSONDecodeError as exc:
-            raise ResultError(f"{name} is not an alts-pin result (bad JSON: {exc})") from None
-        return cls.from_dict(data, source=name)
-
-
-def _plain(value: object) -> object:
-    """JSON-ready form of a part's value."""
-    if isinstance(value, _Part):
-        return value.to_dict()
-    if isinstance(value, np.ndarray):
-        return value.tolist()
-    if isinstance(value, list | tuple):
-        return [_plain(v) for v in value]
-    if isinstance(value, dict):
-        return {k: _plain(v) for k, v in value.items()}
-    return value
-
-
-class _Reader:
+class Reader:
     """Checks a result's JSON field by field; each error names the file and the field."""
 
     def __init__(self, source: str) -> None:
@@ -311,6 +138,35 @@ class _Reader:
             self.typed(d["kept"], bool, f"{w}.kept"),
         )
 
+    def optimality(self, d: object) -> Optimality | None:
+        if d is None:  # written before the certificate existed
+            return None
+        keys = tuple(f.name for f in fields(Optimality))
+        d = self.obj(d, "optimality", keys)
+        return Optimality(*(self.num(d[k], f"optimality.{k}") for k in keys))
+
+    def limits(self, d: object) -> Limits | None:
+        if d is None:  # results written before the limit check
+            return None
+        d = self.obj(d, "limits", ("ok", "joints"))
+        out = []
+        for k, j in enumerate(self.items(d["joints"], "limits.joints")):
+            w = f"limits.joints[{k}]"
+            j = self.obj(j, w, _LIMIT_FIELDS)
+            out.append(
+                JointLimitsEntry(
+                    **{n: self.limit_field(n, j[n], f"{w}.{n}") for n in _LIMIT_FIELDS}
+                )
+            )
+        return Limits(self.typed(d["ok"], bool, "limits.ok"), tuple(out))
+
+    def limit_field(self, name: str, v: object, where: str) -> object:
+        if name in ("joint", "worst"):
+            return self.typed(v, str, where)
+        if v is None and name in ("lower", "upper", "velocity_limit", "acceleration_limit"):
+            return None  # not given, or unbounded (a continuous joint)
+        return self.num(v, where)
+
     def result(self, d: object) -> Result:
         required = tuple(f.name for f in fields(Result) if f.name in _REQUIRED)
         d = self.obj(d, "", required)
@@ -354,9 +210,15 @@ class _Reader:
                 self.typed(x, str, f"warnings[{k}]")
                 for k, x in enumerate(self.items(d.get("warnings", []), "warnings"))
             ],
+            optimality=self.optimality(d.get("optimality")),
+            limits=self.limits(d.get("limits")),
+            ok=self.typed(d.get("ok"), bool, "ok", optional=True),
+            urdf_sha256=self.typed(d.get("urdf_sha256"), str, "urdf_sha256", optional=True),
             **optional,
         )
 
+
+_LIMIT_FIELDS = tuple(f.name for f in fields(JointLimitsEntry))
 
 # Fields a result file must have; the others were added later and have defaults.
 _REQUIRED = frozenset(

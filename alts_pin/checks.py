@@ -1,0 +1,142 @@
+"""What makes a plan safe to send to an arm, checked around planning: a time grid the integrator
+can follow (refused up front), a trajectory that did not diverge (an error), vias passed within
+a tolerance and limits held (warnings, and `Result.ok`)."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .core.dmp import DMP
+from .errors import PlanError, TaskError
+from .limits import LimitCheck, check_limits
+from .result import Errors, JointLimitsEntry, Limits
+from .tasks import Task
+
+__all__ = ["MIN_STEPS", "VIA_TOLERANCE", "check_grid", "check_trajectory", "verdict"]
+
+#: A via point is passed when the plan is this close to it: (rad or m per joint, mm Cartesian).
+VIA_TOLERANCE = (1e-3, 1.0)
+#: Fewer steps than this resolve neither the forcing's kernels nor eq. (31)'s sums.
+MIN_STEPS = 100
+
+
+def _spectral_radius(stiffness: float, damping: float, dt: float) -> float:
+    """|λ|max of one semi-implicit Euler step of ẍ = −k e − c ẋ (core/dmp.py's integrator)."""
+    k, c = stiffness, damping
+    step = np.array([[1 - k * dt * dt, dt * (1 - c * dt)], [-k * dt, 1 - c * dt]])
+    return float(np.abs(np.linalg.eigvals(step)).max())
+
+
+def _largest_stable(f, hi: float) -> float:
+    """The largest x in (0, hi] with f(x) < 1 (f grows with x), by bisection."""
+    lo = 0.0
+    for _ in range(60):
+        mid = 0.5 * (lo + hi)
+        lo, hi = (mid, hi) if f(mid) < 1.0 else (lo, mid)
+    return lo
+
+
+def check_grid(task: Task, dmp: DMP) -> None:
+    """Refuse, before any work, a grid the integrator cannot follow: fewer than MIN_STEPS steps,
+    or a step at which the transformation system's Euler step is unstable (it would diverge).
+
+    With the default τ_x = duration / 4 every grid of MIN_STEPS steps or more is stable (k dt² =
+    4 α_x² / N², c dt = 4 α_x / N); a smaller `tau_x` or a larger `alpha_x` given as options can
+    make it unstable."""
+    n = task.n_steps
+    if n < MIN_STEPS:
+        raise TaskError(
+            f"the task has {n} time steps (duration {task.duration:g} s, dt {task.dt:g} s); "
+            f"plans need at least {MIN_STEPS}: use dt <= {task.duration / MIN_STEPS:.3g} s"
+        )
+    rho = _spectral_radius(dmp.stiffness, dmp.damping, dmp.dt)
+    if rho < 1.0:
+        return
+    dt_max = 0.9 * _largest_stable(
+        lambda dt: _spectral_radius(dmp.stiffness, dmp.damping, dt), dmp.dt
+    )
+    raise TaskError(
+        f"the time grid is too coarse for the transformation system: dt = {dmp.dt:g} s with "
+        f"tau_x = {dmp.tau_x:g} s and alpha_x = {dmp.alpha_x:g} makes each integration step grow "
+        f"the motion by {rho:.3g}x, so the plan would diverge; use dt <= {dt_max:.3g} s, or a "
+        "larger tau_x / smaller alpha_x"
+    )
+
+
+def check_trajectory(task: Task, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray) -> None:
+    """Stop with an error when learning diverged: non-finite values, or positions far beyond
+    anything the task and the limits imply."""
+    if not (np.isfinite(q).all() and np.isfinite(qd).all() and np.isfinite(qdd).all()):
+        raise PlanError(
+            "the plan diverged (non-finite joint values): lower the exploration (--noise), "
+            "or check the options given with --set (tau_x, alpha_x)"
+        )
+    idx = task.joint_index
+    lo, hi = task.robot.lower[idx], task.robot.upper[idx]
+    span = np.where(np.isfinite(hi - lo), hi - lo, 2 * np.pi)
+    far = np.abs(q - task.start).max(axis=0) > 1e3 * (span + np.abs(task.goal - task.start))
+    if far.any():
+        name = task.joints[int(np.argmax(far))]
+        raise PlanError(
+            f"the plan diverged: joint {name} went {np.abs(q - task.start).max():.3g} away from "
+            "its start, a thousand times its range; lower the exploration (--noise)"
+        )
+
+
+def verdict(
+    task: Task,
+    t: np.ndarray,
+    q: np.ndarray,
+    qd: np.ndarray,
+    qdd: np.ndarray,
+    errors: Errors,
+    acceleration_limit: object = None,
+    via_tolerance: tuple[float, float] = VIA_TOLERANCE,
+) -> tuple[Limits, bool, list[str]]:
+    """The limit check, whether the plan is ok (limits held, every via within tolerance), and a
+    warning for each violated joint and each missed via."""
+    tol_rad, tol_mm = _tolerance(via_tolerance)
+    check = check_limits(
+        task.robot, task.joints, t, q, qd, qdd, task.q_fixed, acceleration_limit=acceleration_limit
+    )
+    warnings = [_limit_warning(j) for j in check.violations]
+    for v in errors.vias:
+        if v.joint_rad > tol_rad or v.cartesian_mm > tol_mm:
+            warnings.append(
+                f"via at {v.t:g} s missed by {v.joint_rad:.2e} rad / {v.cartesian_mm:.2f} mm "
+                f"(tolerance {tol_rad:g} rad / {tol_mm:g} mm)"
+            )
+    limits = _limits_part(check)
+    return limits, not warnings, warnings
+
+
+def _tolerance(via_tolerance: object) -> tuple[float, float]:
+    try:
+        rad, mm = (float(x) for x in via_tolerance)  # type: ignore[union-attr]
+    except (TypeError, ValueError):
+        raise TaskError(
+            f"via tolerance: expected (rad, mm), two positive numbers, got {via_tolerance!r}"
+        ) from None
+    if not (rad > 0 and mm > 0 and np.isfinite(rad) and np.isfinite(mm)):
+        raise TaskError(f"via tolerance: expected two positive numbers, got {via_tolerance!r}")
+    return rad, mm
+
+
+def _limit_warning(j) -> str:
+    if j.worst == "position":
+        what = (
+            f"position range [{j.q_min:.4g}, {j.q_max:.4g}] leaves [{j.lower:.4g}, {j.upper:.4g}]"
+        )
+    elif j.worst == "velocity":
+        what = (
+            f"|velocity| {j.peak_velocity:.4g} is {j.ratio:.2f}x its limit {j.velocity_limit:.4g}"
+        )
+    else:
+        peak, limit = j.peak_acceleration, j.acceleration_limit
+        what = f"|acceleration| {peak:.4g} is {j.ratio:.2f}x the limit {limit:.4g}"
+    return f"joint {j.joint}: {what} (worst at t = {j.t:.2f} s)"
+
+
+def _limits_part(check: LimitCheck) -> Limits:
+    joints = tuple(JointLimitsEntry(**vars(j)) for j in check.joints)
+    return Limits(check.ok, joints)

@@ -1,0 +1,134 @@
+"""The typed parts of a `Result`: frozen dataclasses that also read like the JSON's dicts."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, fields
+
+import numpy as np
+
+from ..core.alts import Update
+from ..limits import JointLimits
+
+
+class _Part:
+    """Read access by key, as on the dicts the JSON holds: `part["name"]`, `keys()`, `get`."""
+
+    def __getitem__(self, key: str) -> object:
+        if key not in self.keys():
+            raise KeyError(key)
+        return getattr(self, key)
+
+    def keys(self) -> list[str]:
+        return [f.name for f in fields(self)]  # type: ignore[arg-type]
+
+    def get(self, key: str, default: object = None) -> object:
+        return getattr(self, key) if key in self.keys() else default
+
+    def to_dict(self) -> dict:
+        return {k: _plain(getattr(self, k)) for k in self.keys()}
+
+
+@dataclass(frozen=True)
+class Cost(_Part):
+    """Eq. (31) of the final policy: total, each term, and the demonstration's (LfD) total."""
+
+    total: float
+    terms: dict[str, float]
+    initial: float
+
+
+@dataclass(frozen=True)
+class ViaError(_Part):
+    """How far the plan passes one via point: max joint error (rad) and Cartesian (mm)."""
+
+    t: float
+    joint_rad: float
+    cartesian_mm: float
+
+
+@dataclass(frozen=True)
+class Errors(_Part):
+    """Via and goal errors in joint space (rad, max over joints) and Cartesian space (mm)."""
+
+    vias: tuple[ViaError, ...]
+    goal_rad: float
+    goal_velocity: float
+    goal_mm: float
+
+
+@dataclass(frozen=True)
+class ViaPoint(_Part):
+    """A via point of the task: time (s), planned-joint values, position (m, world) or None."""
+
+    t: float
+    q: np.ndarray
+    position: np.ndarray | None
+
+
+@dataclass(frozen=True)
+class HistoryEntry(Update, _Part):
+    """One PI² update (the core's `Update`): cost after it, rollouts so far, basis event."""
+
+
+@dataclass(frozen=True)
+class LearnedBasis(_Part):
+    """Kernel centres and widths on the phase axis, (D, Γ)."""
+
+    centers: np.ndarray
+    widths: np.ndarray
+
+
+@dataclass(frozen=True)
+class BasisTrial(_Part):
+    """A basis tried by basis learning at `update`, its refit cost, and whether it was kept."""
+
+    update: int
+    centers: np.ndarray
+    widths: np.ndarray
+    cost_before: float
+    cost_after: float
+    kept: bool
+
+
+@dataclass(frozen=True)
+class Optimality(_Part):
+    """The certificate of a plan: eq. (31)'s exact optimum on its final basis and the bound of any
+    trajectory of the transformation system, both with that basis's basis term (which depends on
+    neither w nor the trajectory), so that cost.total ≥ optimum ≥ bound compare like with like.
+    """
+
+    optimum: float  # J* of the final basis (its basis term included): compare with cost.total
+    basis_term: float  # eq. (31)'s basis term of the final basis, in optimum and bound alike
+    bound: float  # min of eq. (31) over any DMP trajectory, + basis_term
+    optimizer_gap: float  # cost.total / optimum − 1: what the optimizer left on its basis
+    basis_gap: float  # optimum / bound − 1: what the basis leaves to any trajectory
+    via_error: float  # the optimum's max joint via error (rad)
+    seconds: float  # what computing this certificate took
+
+
+@dataclass(frozen=True)
+class JointLimitsEntry(JointLimits, _Part):
+    """One joint's use of its limits (`limits.JointLimits`): peaks, ranges, the worst ratio."""
+
+
+@dataclass(frozen=True)
+class Limits(_Part):
+    """The limit check of the trajectory (`limits.check_limits`) and its verdict."""
+
+    ok: bool
+    joints: tuple[JointLimitsEntry, ...]
+
+
+def _plain(value: object) -> object:
+    """JSON-ready form of a part's value."""
+    if isinstance(value, _Part):
+        return value.to_dict()
+    if isinstance(value, np.ndarray):
+        return value.tolist()
+    if isinstance(value, np.generic):  # a numpy scalar (np.bool_ is no JSON bool)
+        return value.item()
+    if isinstance(value, list | tuple):
+        return [_plain(v) for v in value]
+    if isinstance(value, dict):
+        return {k: _plain(v) for k, v in value.items()}
+    return value

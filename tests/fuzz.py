@@ -1,0 +1,218 @@
+"""A fuzz pass over the command line and the URDF loader: random and mutated inputs.
+
+Every case must end as a result or as our own error: for the CLI an exit code 0, 1, 2 or 3 and,
+when not 0, exactly one line `alts-pin: error: …` on stderr; for the loader a Robot or a
+RobotError. Anything else (another exception, a hang past the case's time bound, a result with
+NaN) is a finding. Run as `python tests/fuzz.py --cases 10000` for a long pass; tests/test_fuzz.py
+runs a short one in `make test`. Memory is capped (RLIMIT_AS) so that unbounded work shows as
+a finding instead of exhausting the machine.
+"""
+
+from __future__ import annotations
+
+import argparse
+import contextlib
+import io
+import json
+import os
+import random
+import resource
+import signal
+import sys
+import tempfile
+import time
+import traceback
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+# command lines a user types; the fuzzer mutates them (each plans little, so a case is fast)
+SEEDS = [
+    "plan --urdf scara --via 1.5 --method ilwr-pi2 --updates 3",
+    "plan --urdf scara --task two-via --method alts --updates 4 --set patience=1",
+    "plan --urdf planar10 --via 1.25 --updates 2 --basis 6 --noise 10 --set anneal=0.05",
+    "plan --urdf ur5 --via 1.5 --task-only",
+    "plan --urdf ur5 --via 0.3 --method lwr-pi2 --updates 2 --json OUT/r.json",
+    "plan --urdf scara --start 0,0,0,0 --goal 0.5,0.5,0,0 --via-point 0.2,0.3,0,0 --via 2 "
+    "--updates 2",
+    "plan --urdf scara --via 1.5 --updates 2 --seed 3 --ik-seed 2 --set goal_scaling=false",
+    "plan --urdf URDF --start 0,0,0 --goal 0.5,0.5,0.5 --updates 2 --duration 2 --dt 0.02",
+    "show OUT/r.json",
+    "robots",
+    "reproduce --robot scara --quick --seeds 1 --via-times 1.5 --methods ilwr-pi2 --updates 2 "
+    "--jobs 1 --no-figures --quiet --out OUT/sweep",
+]
+TOKENS = [
+    "--via", "--updates", "--seed", "--ik-seed", "--duration", "--dt", "--set", "--basis",
+    "--noise", "--rollouts", "--start", "--goal", "--via-point", "--joints", "--json", "--task",
+    "--method", "--frame", "--demo", "--html", "--plot", "--cartesian", "--task-only", "--quiet",
+]  # fmt: skip
+VALUES = [
+    "-1", "0", "1", "1.5", "1e-9", "1e-300", "1e300", "-0", "nan", "inf", "-inf", "", ",", "0,,0",
+    "a", "1:2:1e-9", "1e7", "9" * 30, "0x10", "1_000", " ", "é", "0,0,0,0", "1,2", "q1,q2",
+    "anneal=2", "noise=1e300", "tau_x=1e-9", "ridge=1e308", "eliteness=1e308", "alpha_x=1e300",
+    "basis=0", "updates=3.5", "two-via", "one-via", "alts", "ilwr-pi2", "OUT/x.json", "OUT",
+    "/dev/null", "/nonexistent/x.json", "scara", "ur5", "planar10", "nosuch",
+]  # fmt: skip
+
+
+def _mutate(rng: random.Random, argv: list[str]) -> list[str]:
+    argv = list(argv)
+    for _ in range(rng.randint(1, 3)):
+        op = rng.random()
+        if op < 0.35 and argv:
+            argv[rng.randrange(len(argv))] = rng.choice(VALUES)
+        elif op < 0.6:
+            argv.insert(rng.randrange(len(argv) + 1), rng.choice(TOKENS))
+            argv.insert(rng.randrange(len(argv) + 1), rng.choice(VALUES))
+        elif op < 0.8 and argv:
+            del argv[rng.randrange(len(argv))]
+        else:
+            i = rng.randrange(len(argv)) if argv else 0
+            argv[i:i] = [rng.choice(TOKENS), rng.choice(VALUES)]
+    return argv
+
+
+def _urdf(rng: random.Random) -> str:
+    """A small URDF, often damaged: truncated, wrong tags, huge or non-finite numbers, no limits,
+    cycles, mimic chains, zero axes."""
+    n = rng.randint(1, 4)
+    num = lambda: rng.choice(["0", "1", "0.1", "-1", "1e308", "nan", "inf", "1e-300", "x", ""])  # noqa: E731
+    links = "".join(f'<link name="l{k}"/>' for k in range(n + 1))
+    joints = []
+    for k in range(n):
+        parent = rng.choice([k, k, k, n]) if rng.random() < 0.1 else k  # sometimes a cycle
+        kind = rng.choice(["revolute", "revolute", "prismatic", "continuous", "fixed", "bogus"])
+        axis = rng.choice(["0 0 1", "0 0 1", "0 0 0", "1 0", f"{num()} 0 1"])
+        lim = (
+            f'<limit lower="{num()}" upper="{num()}" velocity="{num()}" effort="1"/>'
+            if rng.random() < 0.8
+            else ""
+        )
+        mimic = (
+            f'<mimic joint="j{k - 1}" multiplier="{num()}"/>' if k and rng.random() < 0.2 else ""
+        )
+        joints.append(
+            f'<joint name="j{k}" type="{kind}"><parent link="l{parent}"/><child link="l{k + 1}"/>'
+            f'<origin xyz="0 0 {num()}"/><axis xyz="{axis}"/>{lim}{mimic}</joint>'
+        )
+    text = f'<robot name="fz">{links}{"".join(joints)}</robot>'
+    if rng.random() < 0.15:
+        text = text[: rng.randrange(len(text))]
+    if rng.random() < 0.1:
+        text = text.replace("joint", rng.choice(["joint", "jont", "link"]), 1)
+    return text
+
+
+def _cli_case(argv: list[str], out: Path) -> str | None:
+    """None if the command line ended as it should, else what went wrong."""
+    from alts_pin.cli import main
+
+    err = io.StringIO()
+    with contextlib.redirect_stdout(io.StringIO()), contextlib.redirect_stderr(err):
+        code = main(argv)
+    lines = err.getvalue().splitlines()
+    errors = [x for x in lines if not x.startswith("alts-pin: warning:")]
+    if code not in (0, 1, 2, 3):
+        return f"exit code {code}"
+    if code and (len(errors) != 1 or not errors[0].startswith("alts-pin: error: ")):
+        return f"exit {code} with stderr {errors[:3]!r}"
+    for path in out.rglob("*.json"):
+        try:
+            json.loads(path.read_text(), parse_constant=_no_nan)
+        except ValueError as exc:
+            return f"{path.name}: not valid JSON ({exc})"
+    return None
+
+
+def _no_nan(name: str) -> float:
+    raise ValueError(f"{name} in a JSON file")
+
+
+def _urdf_case(text: str, folder: Path) -> str | None:
+    from alts_pin.errors import RobotError
+    from alts_pin.urdf import load_robot
+
+    path = folder / "fz.urdf"
+    path.write_text(text)
+    try:
+        robot = load_robot(str(path))
+    except RobotError:
+        return None
+    import numpy as np
+
+    q = robot.neutral()
+    if not np.isfinite(robot.position(q)).all():
+        return "a loaded robot with a non-finite end-effector position"
+    return None
+
+
+class _Timeout(Exception):
+    pass
+
+
+def _alarm(signum, frame):
+    raise _Timeout
+
+
+def run(cases: int, seed: int, seconds: float, case_seconds: int = 20) -> dict:
+    """Fuzz `cases` inputs (or until `seconds` pass); returns counts and findings."""
+    rng = random.Random(seed)
+    signal.signal(signal.SIGALRM, _alarm)
+    found, done, t0 = [], {"cli": 0, "urdf": 0}, time.monotonic()
+    here = Path.cwd()
+    with tempfile.TemporaryDirectory() as tmp:
+        os.chdir(tmp)  # a relative output path lands in the case's folder, not the checkout
+        urdf_file = Path(tmp) / "user.urdf"
+        from alts_pin.urdfgen import planar_urdf
+
+        urdf_file.write_text(planar_urdf(3))
+        for k in range(cases):
+            if time.monotonic() - t0 > seconds:
+                break
+            case_dir = Path(tmp) / f"c{k}"
+            case_dir.mkdir()
+            if rng.random() < 0.3:
+                kind, what = "urdf", _urdf(rng)
+                check = lambda what=what, d=case_dir: _urdf_case(what, d)  # noqa: E731
+            else:
+                line = rng.choice(SEEDS).replace("OUT", str(case_dir))
+                line = line.replace("URDF", str(urdf_file))
+                kind, what = "cli", _mutate(rng, line.split())
+                check = lambda what=what, d=case_dir: _cli_case(what, d)  # noqa: E731
+            signal.alarm(case_seconds)
+            try:
+                problem = check()
+            except _Timeout:
+                problem = f"no answer within {case_seconds} s"
+            except MemoryError:
+                problem = "MemoryError"
+            except BaseException as exc:  # a finding, whatever it is
+                tb = traceback.format_exception(exc)
+                problem = f"{type(exc).__name__}: {exc} at {tb[-2].strip()[:200]}"
+            finally:
+                signal.alarm(0)
+            done[kind] += 1
+            if problem:
+                found.append({"kind": kind, "input": what, "problem": problem})
+        os.chdir(here)
+    return {"cases": done, "findings": found, "seconds": round(time.monotonic() - t0, 1)}
+
+
+def main() -> int:
+    p = argparse.ArgumentParser(description=__doc__)
+    p.add_argument("--cases", type=int, default=300)
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--seconds", type=float, default=60.0)
+    p.add_argument("--memory-gb", type=float, default=4.0)
+    args = p.parse_args()
+    cap = int(args.memory_gb * 2**30)
+    resource.setrlimit(resource.RLIMIT_AS, (cap, cap))
+    report = run(args.cases, args.seed, args.seconds)
+    print(json.dumps(report, indent=1))
+    return 1 if report["findings"] else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
