@@ -100,14 +100,19 @@ def verdict(
         task.robot, task.joints, t, q, qd, qdd, task.q_fixed, acceleration_limit=acceleration_limit
     )
     warnings = [_limit_warning(j) for j in check.violations]
+    unchecked = [
+        f"joint {j.joint} has no velocity limit in the URDF (velocity 0 or missing): its "
+        "velocity was not checked"
+        for j in check.joints
+        if j.velocity_limit is None and j.joint in task.joints
+    ]
     for v in errors.vias:
         if v.joint_rad > tol_rad or v.cartesian_mm > tol_mm:
             warnings.append(
                 f"via at {v.t:g} s missed by {v.joint_rad:.2e} rad / {v.cartesian_mm:.2f} mm "
                 f"(tolerance {tol_rad:g} rad / {tol_mm:g} mm)"
             )
-    limits = _limits_part(check)
-    return limits, not warnings, warnings
+    return _limits_part(check), not warnings, warnings + unchecked
 
 
 def _tolerance(via_tolerance: object) -> tuple[float, float]:

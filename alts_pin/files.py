@@ -15,7 +15,7 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import IO
 
-__all__ = ["write_atomic", "write_text"]
+__all__ = ["write_atomic", "write_bytes", "write_text"]
 
 
 def _umask() -> int:
@@ -24,8 +24,12 @@ def _umask() -> int:
     return mask
 
 
-def write_atomic(path: str | os.PathLike, write: Callable[[IO[str]], None]) -> Path:
-    """Call `write(fh)` on a text file that becomes `path` only once it is complete."""
+def write_atomic(
+    path: str | os.PathLike, write: Callable[[IO], None], binary: bool = False
+) -> Path:
+    """Call `write(fh)` on a file (text, or bytes with `binary`) that becomes `path` only once
+    it is complete."""
+    how, encoding = ("wb", None) if binary else ("w", "utf-8")
     path = Path(path)
     target = path.resolve() if path.is_symlink() else path
     try:
@@ -35,13 +39,13 @@ def write_atomic(path: str | os.PathLike, write: Callable[[IO[str]], None]) -> P
     if mode is not None and not stat.S_ISREG(mode):
         if stat.S_ISDIR(mode):
             raise IsADirectoryError(21, "is a directory", str(path))
-        with open(target, "w", encoding="utf-8") as fh:  # a device or a pipe: no rename
+        with open(target, how, encoding=encoding) as fh:  # a device or a pipe: no rename
             write(fh)
         return path
     target.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".tmp", dir=target.parent)
     try:
-        with os.fdopen(fd, "w", encoding="utf-8") as fh:
+        with os.fdopen(fd, how, encoding=encoding) as fh:
             write(fh)
             fh.flush()
             os.fsync(fh.fileno())
@@ -57,3 +61,8 @@ def write_atomic(path: str | os.PathLike, write: Callable[[IO[str]], None]) -> P
 def write_text(path: str | os.PathLike, text: str) -> Path:
     """Write `text` to `path` atomically (see `write_atomic`)."""
     return write_atomic(path, lambda fh: fh.write(text))
+
+
+def write_bytes(path: str | os.PathLike, data: bytes) -> Path:
+    """Write `data` to `path` atomically (see `write_atomic`)."""
+    return write_atomic(path, lambda fh: fh.write(data), binary=True)

@@ -2,6 +2,7 @@
 
 import numbers
 import time
+from collections.abc import Callable
 from dataclasses import dataclass
 from importlib import metadata
 from typing import Literal
@@ -18,7 +19,7 @@ from .core.bound import bound
 from .core.config import Config
 from .core.dmp import DMP, demo_derivatives, fit_weights, minimum_jerk, target_forcing
 from .core.optimum import optimum
-from .errors import ConfigError
+from .errors import ConfigError, TaskError
 from .result import (
     BasisTrial,
     Cost,
@@ -95,6 +96,7 @@ def plan(
     *,
     acceleration_limit: float | list[float] | None = None,
     via_tolerance: tuple[float, float] = checks.VIA_TOLERANCE,
+    progress: Callable[[int, int], None] | None = None,
     **options,
 ) -> Result:
     """Learn a trajectory for `task` with `method`; options are `Config` fields.
@@ -105,7 +107,8 @@ def plan(
     its safety verdict: `Result.limits` (velocity and position limits of the URDF, accelerations
     against `acceleration_limit`) and `Result.ok` (limits held, every via within
     `via_tolerance` = (rad, mm)); what fails is also a line of `Result.warnings`. Nothing is
-    raised for those: the caller decides (the CLI's --strict exits 3).
+    raised for those: the caller decides (the CLI's --strict exits 3). `progress(u, U)` is
+    called before each PI² update u of U (the CLI's progress bar).
     """
     if method not in METHODS:
         raise ConfigError(f"unknown method {method!r}; known: {', '.join(METHODS)}")
@@ -124,7 +127,8 @@ def plan(
         if m.solver == "exact":
             out = exact.solve(dmp, problem, basis, w, config, rng, m.basis_learning)
         else:
-            out = learn(dmp, problem, basis, w, config, rng, m.dual, m.basis_learning)
+            tick = None if progress is None else lambda u: progress(u, config.updates)
+            out = learn(dmp, problem, basis, w, config, rng, m.dual, m.basis_learning, tick)
         plan_s = time.perf_counter() - t0
         fin = out.final
         checks.check_trajectory(task, fin.q[0].T, fin.qd[0].T, fin.qdd[0].T)
@@ -251,7 +255,13 @@ def _imitate(dmp: DMP, task: Task, basis, demo, config: Config):
     if demo is None:
         q = minimum_jerk(task.start, task.goal, dmp.t, task.duration)
     else:
-        q = demo_mod.on_grid(*demo, dmp.t, len(task.joints))
+        try:
+            t_demo, q_demo = demo
+        except (TypeError, ValueError):
+            raise TaskError(
+                "demo must be a pair (t (M,), q (M, D)) of arrays, or alts_pin.demo.read_csv(path)"
+            ) from None
+        q = demo_mod.on_grid(t_demo, q_demo, dmp.t, len(task.joints))
     qd, qdd = demo_derivatives(q, task.dt)
     x0_d, g_d = q[:, 0], q[:, -1]
     f = target_forcing(dmp, q, qd, qdd, g_d)

@@ -21,6 +21,7 @@ from PIL import Image
 
 from .core.basis import Basis, normalized_kernels, uniform
 from .core.config import Config
+from .files import write_bytes
 from .planner import METHODS
 from .result import Result
 from .tasks import Task
@@ -71,16 +72,12 @@ def new_figure(w: float, h: float) -> Figure:
 
 
 def save(fig: Figure, path: str | os.PathLike) -> Path:
-    """Write `fig` as PNG (a temporary file, then a rename: never a half-written figure)."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(f".{path.stem}.tmp{os.getpid()}.png")
-    buf = io.BytesIO()
+    """Write `fig` as PNG, whole or not at all (`files.write_bytes`: no temporary file left)."""
+    buf, png = io.BytesIO(), io.BytesIO()
     fig.savefig(buf, format="png")
     # a 256-colour palette looks the same for line plots and makes the files ~2.5× smaller
-    Image.open(buf).convert("RGB").quantize(256).save(tmp, format="PNG", optimize=True)
-    os.replace(tmp, path)
-    return path
+    Image.open(buf).convert("RGB").quantize(256).save(png, format="PNG", optimize=True)
+    return write_bytes(path, png.getvalue())
 
 
 def finish(fig: Figure, path) -> Figure | Path:

@@ -57,21 +57,71 @@ VALUES = [
 ]  # fmt: skip
 
 
+NUMBERS = ["-1", "0", "1", "2", "3", "1.5", "0.3", "1e-9", "1e-300", "1e300", "nan", "inf",
+           "-inf", "1e7", "0.5", "5", "100000000", "-0", "1.25"]  # fmt: skip
+POINTS = ["0,0,0,0", "0.5,0.5,0,0", "0,,0,0", ",", "0,0,0", "1e308,0,0,0", "nan,0,0,0", "0.3,0.1",
+          "0.3,0.1,0.4", "5,5,5", "0,0,0,0,0,0", "-3.2,0,0,0"]  # fmt: skip
+SETS = ["anneal=2", "noise=1e300", "tau_x=1e-9", "ridge=1e308", "eliteness=1e308",
+        "alpha_x=1e300", "basis=0", "updates=3.5", "tau_x=0.01", "rho=0.3", "goal_scaling=maybe",
+        "goal_scaling=false", "patience=1", "stall=1", "elites=20", "reuse=9", "rollouts=2",
+        "width_floor=1e-9", "tau=none", "alpha_h=1e4", "x=1"]  # fmt: skip
+TYPED = {
+    **dict.fromkeys(["--via", "--updates", "--seed", "--ik-seed", "--duration", "--dt",
+                     "--basis", "--noise", "--rollouts", "--seeds", "--jobs"], NUMBERS),
+    **dict.fromkeys(["--start", "--goal", "--via-point", "--ik-from", "--acceleration-limit",
+                     "--via-tolerance"], POINTS),
+    "--set": SETS,
+    "--joints": ["q1,q2,q3", ",", "q1,,q2", "q1,q1", "nosuch", "q4", "q1,q2,q3,q4"],
+    "--method": ["alts", "ilwr-pi2", "lwr-pi2", "ilwr-exact", "alts-exact", "nope"],
+    "--task": ["one-via", "two-via", "three-via"],
+    "--json": ["OUT/a.json", "OUT", "", "/dev/null", "OUT/sub/b.json", "/proc/x/y.json"],
+    "--csv": ["OUT/a.csv", "OUT/a.json", "/dev/full"],
+    "--trajectory": ["OUT/t.yaml", "OUT/t.json", "OUT"],
+    "--frame": ["ee", "tool0", "base_link", "nosuch", ""],
+    "--via-times": ["1.5", "1:2:1e-9", "1.25:1.95:0.05", "x", "1,1,1"],
+    "--methods": ["alts", ",", "alts,nope", "ilwr-exact"],
+}  # fmt: skip
+
+
+def _value(rng: random.Random, option: str) -> str:
+    pool = TYPED.get(option)
+    return rng.choice(pool) if pool and rng.random() < 0.85 else rng.choice(VALUES)
+
+
+def _pairs(argv: list[str]) -> tuple[list[str], list[list[str]]]:
+    """The command (and positional arguments) and its options as [--opt(, value)] groups."""
+    head, groups = [], []
+    for a in argv:
+        if a.startswith("--"):
+            groups.append([a])
+        elif groups and len(groups[-1]) == 1:
+            groups[-1].append(a)
+        else:
+            head.append(a)
+    return head, groups
+
+
 def _mutate(rng: random.Random, argv: list[str]) -> list[str]:
-    argv = list(argv)
+    """Mostly well-formed command lines with odd values (what reaches the library), sometimes
+    a raw edit of the words (what reaches the parser)."""
+    head, groups = _pairs(argv)
     for _ in range(rng.randint(1, 3)):
         op = rng.random()
-        if op < 0.35 and argv:
-            argv[rng.randrange(len(argv))] = rng.choice(VALUES)
-        elif op < 0.6:
-            argv.insert(rng.randrange(len(argv) + 1), rng.choice(TOKENS))
-            argv.insert(rng.randrange(len(argv) + 1), rng.choice(VALUES))
-        elif op < 0.8 and argv:
-            del argv[rng.randrange(len(argv))]
+        valued = [g for g in groups if len(g) == 2]
+        if op < 0.45 and valued:
+            g = rng.choice(valued)
+            g[1] = _value(rng, g[0])
+        elif op < 0.75:
+            opt = rng.choice(TOKENS)
+            groups.insert(rng.randrange(len(groups) + 1), [opt, _value(rng, opt)])
+        elif op < 0.85 and groups:
+            del groups[rng.randrange(len(groups))]
         else:
-            i = rng.randrange(len(argv)) if argv else 0
-            argv[i:i] = [rng.choice(TOKENS), rng.choice(VALUES)]
-    return argv
+            flat = head + [a for g in groups for a in g]
+            i = rng.randrange(len(flat) + 1)
+            flat[i:i] = [rng.choice(TOKENS + VALUES)]
+            head, groups = _pairs(flat)
+    return head + [a for g in groups for a in g]
 
 
 def _urdf(rng: random.Random) -> str:

@@ -149,3 +149,17 @@ def test_show_says_when_the_urdf_changed_since_the_plan(tmp_path, capfd):
     urdf.write_text(planar_urdf(3, link=0.2))  # edited since
     code, _, err = _run(capfd, "show", str(out))
     assert code == 0 and f"the robot's URDF {urdf} has changed since this plan was made" in err
+
+
+def test_progress_bar_on_request_and_nothing_on_a_pipe(capfd):
+    import alts_pin as ap
+    import alts_pin.cli.plan as cli_plan
+
+    base = ["plan", "--urdf", "scara", "--method", "ilwr-pi2", "--updates", "30"]
+    code, _, err = _run(capfd, *base)
+    assert code == 0 and "PI² updates" not in err  # stderr is not a terminal here
+    task = ap.paper_task("scara")
+    with cli_plan._progress_bar(True, delay=0.0) as tick:  # the bar the CLI shows after 1 s
+        ap.plan(task, "ilwr-pi2", updates=30, progress=tick)
+    err = capfd.readouterr().err
+    assert "PI² updates" in err and "30/30" in err

@@ -86,3 +86,33 @@ def test_a_result_survives_its_json_file(n, d, seed, warnings):
     back = ap.Result.from_dict(json.loads(json.dumps(d_)))
     assert back.to_dict() == d_
     np.testing.assert_array_equal(back.q, arrays["q"])
+
+
+@SETTINGS
+@given(
+    seed=st.integers(0, 2**32 - 1),
+    n_kernels=st.integers(3, 12),
+    spread=st.floats(5.0, 120.0),
+    kind=st.sampled_from(["ilwr", "lwr"]),
+)
+def test_lfd_then_a_rollout_reproduces_random_smooth_demonstrations(seed, n_kernels, spread, kind):
+    from alts_pin.core import alts
+    from alts_pin.core.basis import Basis
+    from alts_pin.core.cost import Targets
+    from alts_pin.core.dmp import DMP, demo_derivatives, fit_weights, target_forcing
+
+    rng = np.random.default_rng(seed)
+    dmp = DMP(kind, 5.0, 0.01, tau=5.0, tau_x=1.25)
+    x0, g = rng.uniform(-1, 1, 3), rng.uniform(-1, 1, 3)
+    basis = dmp.initial_basis(3, n_kernels)
+    if kind == "ilwr":  # kernels anywhere, as after basis learning
+        c = np.sort(rng.uniform(0, 1, (3, n_kernels)), axis=1)
+        basis = Basis(c, rng.uniform(0.5, 2.0, (3, n_kernels)) / n_kernels)
+    problem = alts.Problem(x0, Targets(g, np.zeros(0, int), np.zeros((0, 3))), g - x0)
+    space = alts.Space.of(dmp, basis, False)
+    w_true = rng.normal(0, spread, (3, space.rows.shape[-1]))
+    demo = alts.evaluate(dmp, space, problem, alts.policy_phi(space, w_true)).q[0]
+    v, a = demo_derivatives(demo, dmp.dt)
+    w = fit_weights(space.rows, target_forcing(dmp, demo, v, a, g), problem.scale, 1e-12)
+    q = alts.evaluate(dmp, space, problem, alts.policy_phi(space, w)).q[0]
+    assert np.abs(q - demo).max() <= 1e-6 * (1 + np.abs(demo).max())

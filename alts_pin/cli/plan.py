@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import contextlib
 import sys
 
 import numpy as np
@@ -118,6 +119,12 @@ def _add_planner_options(pl: argparse.ArgumentParser) -> None:
     )
     s = pl.add_argument_group("safety (docs/robots.md)")
     s.add_argument(
+        "--progress",
+        action="store_true",
+        help="a progress bar on stderr even when it is not a terminal (on a terminal: always, "
+        "for plans longer than a second)",
+    )
+    s.add_argument(
         "--strict",
         action="store_true",
         help="exit 3 when a limit is exceeded or a via missed (the files are still written)",
@@ -153,15 +160,17 @@ def run(args: argparse.Namespace) -> int:
         )
         if demo.note:
             print(f"demonstration: {demo.note}")
-    result = plan(
-        task,
-        args.method,
-        seed=args.seed,
-        demo=demo,
-        acceleration_limit=_optional_values(args.acceleration_limit, "--acceleration-limit"),
-        via_tolerance=tuple(_parse_values(args.via_tolerance, "--via-tolerance")),
-        **options,
-    )
+    with _progress_bar(args.progress or sys.stderr.isatty()) as progress:
+        result = plan(
+            task,
+            args.method,
+            seed=args.seed,
+            demo=demo,
+            acceleration_limit=_optional_values(args.acceleration_limit, "--acceleration-limit"),
+            via_tolerance=tuple(_parse_values(args.via_tolerance, "--via-tolerance")),
+            progress=progress,
+            **options,
+        )
     print_result(result)
     for text in result.warnings:
         print(f"{PROG}: warning: {text}", file=sys.stderr)
@@ -171,6 +180,32 @@ def run(args: argparse.Namespace) -> int:
         print(f"{PROG}: error: the plan is not safe to run as it is (--strict)", file=sys.stderr)
         return 3
     return code
+
+
+@contextlib.contextmanager
+def _progress_bar(wanted: bool, delay: float = 1.0):
+    """A tqdm bar of the PI² updates on stderr, shown once a plan has run a second; the
+    callback `plan(progress=...)` takes, or None."""
+    if not wanted:
+        yield None
+        return
+    from tqdm import tqdm
+
+    bar = None
+
+    def tick(u: int, total: int) -> None:
+        nonlocal bar
+        if bar is None:
+            bar = tqdm(total=total, desc="PI² updates", unit="upd", delay=delay, file=sys.stderr)
+        bar.update(u + 1 - bar.n)
+
+    try:
+        yield tick
+        if bar is not None:
+            bar.update(bar.total - bar.n)  # the last update is done when plan returns
+    finally:
+        if bar is not None:
+            bar.close()
 
 
 def _optional_values(text: str | None, option: str) -> object:
@@ -196,6 +231,8 @@ def _resolve_task(args: argparse.Namespace) -> Task:
     """The task the `plan` arguments describe: the paper's preset when no point is given (the
     library refuses robots and grids it has no preset for), else the user's points."""
     robot = load_robot(args.urdf, frame=args.frame, package_dirs=args.package_dir)
+    if args.ik_seed < 0:
+        raise UsageError(f"--ik-seed: expected a whole number >= 0, got {args.ik_seed}")
     rng = np.random.default_rng(args.ik_seed)
     if args.start is None and args.goal is None and not args.via_point:
         if args.joints or args.cartesian or args.ik_from:

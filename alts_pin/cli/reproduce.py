@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import os
+import signal
 from pathlib import Path
 
 from ..core.config import Config
@@ -95,16 +96,34 @@ def run(args: argparse.Namespace) -> int:
         args.robot, args.task, times, args.seeds, methods, counts, options, quick=args.quick
     )
     out = Path(args.out or f"out/reproduce/{args.robot}-{args.task}")
+    previous = signal.signal(signal.SIGTERM, _as_interrupt)  # SIGTERM ends like Ctrl-C
     try:
         _, summary, figs = reproduce(
             grid, out, args.jobs, args.quiet, args.scheduler, figures=not args.no_figures
         )
     except KeyboardInterrupt:
+        if args.jobs != 1:
+            _stop_workers()
         raise SweepError(
             f"interrupted; the finished runs are in {out / RUNS_FILE}: run the same command "
             "again to resume"
         ) from None
+    finally:
+        signal.signal(signal.SIGTERM, previous)
     print("\n".join(headline(summary)))
     for path in (out / "table.md", out / "table.csv", *figs):
         print(f"wrote {path}")
     return 0
+
+
+def _as_interrupt(signum: int, frame: object) -> None:
+    raise KeyboardInterrupt
+
+
+def _stop_workers() -> None:
+    """End joblib's worker processes now, not when their idle timeout comes (minutes)."""
+    try:
+        from joblib.externals.loky import get_reusable_executor
+    except ImportError:  # pragma: no cover - joblib always ships loky
+        return
+    get_reusable_executor().shutdown(wait=False, kill_workers=True)

@@ -7,6 +7,7 @@ With `basis_learning="none"` it is plain PI²; with "restart" the same trigger a
 with the basis kept (the control that isolates what the new basis brings).
 """
 
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Literal
 
@@ -171,8 +172,10 @@ def learn(
     rng: np.random.Generator,
     dual: bool,
     basis_learning: BasisLearning = "none",
+    progress: Callable[[int], None] | None = None,
 ) -> Learned:
-    """Algorithm 1: PI² (dual=False) or PI²-DP updates, alternating with basis learning.
+    """Algorithm 1: PI² (dual=False) or PI²-DP updates, alternating with basis learning;
+    `progress(u)` is called before update u (for a progress bar).
 
     The updates run on `Response` (costs per step, no trajectories); the initial and final
     policies and every refit are rolled out in full by `evaluate`.
@@ -187,6 +190,8 @@ def learn(
     pool: _Pool | None = None
     stalls, alternations, n_rollouts = 0, 0, 0
     for u in range(config.updates):
+        if progress is not None:
+            progress(u)
         level = config.noise * config.anneal ** (u / max(config.updates - 1, 1))  # geometric
         pool, w, n_new = _pi2_update(space, resp, w, gw, x, pool, config, rng, level)
         n_rollouts += n_new

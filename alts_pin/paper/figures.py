@@ -14,6 +14,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ..errors import ResultError
 from ..planner import METHODS
 from ..plots import bases, finish, method_color, method_label, new_figure
 from ..result import Result
@@ -117,13 +118,14 @@ def _curves_figure(grid: Grid, records: dict[str, dict], out: Path) -> Path:
 
 
 def _representative_results(grid: Grid, out: Path) -> dict[str, Result]:
-    """Full results of the representative runs: read from results/, recomputed if missing."""
+    """Full results of the representative runs: read from results/, recomputed if missing or
+    damaged (runs are reproducible)."""
     results = {}
     for run in grid.representatives():
         path = out / "results" / f"{run.slug}.json"
-        if path.exists():
+        try:
             results[run.method] = Result.from_json(path)
-        else:  # e.g. a sweep on a dask cluster, or a deleted folder: runs are reproducible
+        except ResultError:  # missing (a sweep on a dask cluster, a deleted folder) or damaged
             _, d = run_one(run, keep=True)
             res = Result.from_dict(d)
             res.to_json(path)

@@ -25,6 +25,7 @@ from meshcat.servers.tree import SceneTree, find_node, walk
 from pinocchio.visualize import MeshcatVisualizer
 
 from ..errors import AltsPinError, RobotError
+from ..files import write_text
 from ..result import Result
 from ..robot import Robot
 from . import page
@@ -135,7 +136,7 @@ class Scene:
         """Write `static_html()` to `path` (folders created); return the path."""
         path = Path(path)
         path.parent.mkdir(parents=True, exist_ok=True)
-        path.write_text(self.static_html(time, hide), encoding="utf-8")
+        write_text(path, self.static_html(time, hide))  # whole or not at all
         return path
 
     def display(
