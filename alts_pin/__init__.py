@@ -5,7 +5,7 @@ that is interrupted while it starts never shows a traceback; `from alts_pin impo
 `alts_pin.plan` work as usual.
 """
 
-from importlib import import_module, metadata
+from importlib import import_module
 
 from .errors import (
     AltsPinError,
@@ -16,8 +16,6 @@ from .errors import (
     RobotError,
     TaskError,
 )
-
-__version__ = metadata.version("alts-pin")  # one version source: pyproject.toml
 
 # public name → the module that defines it
 _LAZY = {
@@ -62,6 +60,10 @@ __all__ = [
 
 
 def __getattr__(name: str) -> object:
+    if name == "__version__":  # one version source: pyproject.toml, through the metadata
+        from importlib import metadata
+
+        return metadata.version("alts-pin")
     if name not in _LAZY:
         raise AttributeError(f"module 'alts_pin' has no attribute {name!r}")
     value = getattr(import_module(_LAZY[name], __name__), name)
@@ -70,4 +72,4 @@ def __getattr__(name: str) -> object:
 
 
 def __dir__() -> list[str]:
-    return sorted({*globals(), *_LAZY})
+    return sorted({*globals(), *_LAZY, "__version__"})

@@ -22,7 +22,10 @@ KERNEL = "alts-pin-tests"
 
 # What each notebook must show: MIME types of its outputs, and texts somewhere in them.
 EXPECT = {
-    "01-quickstart": ({"text/html"}, ["total cost", "mm from the landmark", "wrote ur5.html"]),
+    "01-quickstart": (
+        {"text/html"},
+        ["total cost", "mm from the landmark", "ok: True", "worst limit ratio", "wrote ur5.html"],
+    ),
     "02-scara-two-via": ({"text/html", "image/png"}, ["via errors (rad)", "final centres"]),
     "03-your-urdf": ({"text/html"}, ["panda", "mm from the landmark"]),
     "04-reproduce": ({"text/markdown", "image/png"}, ["computed 8 runs", "computed 0 of 8"]),

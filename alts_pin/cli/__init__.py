@@ -14,7 +14,6 @@ import re
 import sys
 import warnings
 from collections.abc import Sequence
-from importlib import metadata
 
 from ..errors import AltsPinError
 from .base import PROG, Parser, UsageError
@@ -24,6 +23,8 @@ __all__ = ["main"]
 
 def _build_parser() -> Parser:
     p = Parser(prog=PROG, description="Via-point trajectory learning on Pinocchio robots.")
+    from importlib import metadata
+
     p.add_argument("--version", action="version", version=f"{PROG} {metadata.version('alts-pin')}")
     sub = p.add_subparsers(dest="command", metavar="COMMAND", parser_class=Parser)
     # the sub-commands load the library: here, inside main's handlers, so that Ctrl-C while
@@ -62,6 +63,37 @@ def _error(message: str, code: int) -> int:
     return code
 
 
+class _TolerantStdout:
+    """stdout that a reader may close (`alts-pin plan … | head -1`): the command goes on and
+    writes its files; what it would still print is dropped."""
+
+    def __init__(self, stream) -> None:
+        self._stream, self._broken = stream, False
+
+    def write(self, text: str) -> int:
+        if not self._broken:
+            try:
+                return self._stream.write(text)
+            except BrokenPipeError:
+                self._close()
+        return len(text)
+
+    def flush(self) -> None:
+        if not self._broken:
+            try:
+                self._stream.flush()
+            except BrokenPipeError:
+                self._close()
+
+    def _close(self) -> None:
+        self._broken = True
+        with contextlib.suppress(OSError, ValueError):  # and no complaint when Python exits
+            os.dup2(os.open(os.devnull, os.O_WRONLY), self._stream.fileno())
+
+    def __getattr__(self, name: str) -> object:
+        return getattr(self._stream, name)
+
+
 @contextlib.contextmanager
 def _quiet_numpy():
     import numpy as np
@@ -74,6 +106,15 @@ def main(argv: Sequence[str] | None = None) -> int:
     """Run the command line; return the exit code (0 ok, 1 bad input, 2 bad usage, 3 a plan
     that is not safe to run with --strict, 130 interrupted)."""
     args_list = list(sys.argv[1:] if argv is None else argv)
+    stdout, sys.stdout = sys.stdout, _TolerantStdout(sys.stdout)
+    try:
+        return _run(args_list)
+    finally:
+        sys.stdout.flush()
+        sys.stdout = stdout
+
+
+def _run(args_list: list[str]) -> int:
     try:
         parser = _build_parser()
         args = parser.parse_args(_join_negative_values(args_list))
@@ -87,11 +128,6 @@ def main(argv: Sequence[str] | None = None) -> int:
             warnings.simplefilter("ignore", RuntimeWarning)
             with _quiet_numpy():
                 return args.func(args)
-    except BrokenPipeError:
-        # stdout closed by the reader (`| head`): every file was written before the lines that
-        # name it; say nothing more, and keep Python from complaining at exit
-        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
-        return 0
     except UsageError as exc:
         return _error(str(exc), 2)
     except AltsPinError as exc:

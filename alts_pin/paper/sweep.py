@@ -142,7 +142,7 @@ def sweep(
     out.mkdir(parents=True, exist_ok=True)
     path = out / RUNS_FILE
     repair(path)
-    records = load_runs(path)
+    records = load_runs(path, warn=_warn)
     runs = grid.runs()
     todo = [r for r in runs if r.key not in records]
     keep = {r.key for r in grid.representatives()}
@@ -172,3 +172,7 @@ def sweep(
             bar.close()
     elapsed = time.perf_counter() - t0
     return SweepStats(len(runs), len(runs) - len(todo), n, elapsed, records)
+
+
+def _warn(message: str) -> None:
+    print(f"alts-pin: warning: {message}", file=sys.stderr)
