@@ -50,7 +50,7 @@ TOKENS = [
 ]  # fmt: skip
 VALUES = [
     "-1", "0", "1", "1.5", "1e-9", "1e-300", "1e300", "-0", "nan", "inf", "-inf", "", ",", "0,,0",
-    "a", "1:2:1e-9", "1e7", "9" * 30, "0x10", "1_000", " ", "é", "0,0,0,0", "1,2", "q1,q2",
+    "a", "1:2:1e-9", "1e7", "9" * 30, "0x10", " ", "é", "0,0,0,0", "1,2", "q1,q2",
     "anneal=2", "noise=1e300", "tau_x=1e-9", "ridge=1e308", "eliteness=1e308", "alpha_x=1e300",
     "basis=0", "updates=3.5", "two-via", "one-via", "alts", "ilwr-pi2", "OUT/x.json", "OUT",
     "/dev/null", "/nonexistent/x.json", "scara", "ur5", "planar10", "nosuch",

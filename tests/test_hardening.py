@@ -172,11 +172,14 @@ def test_ctrl_c_while_starting_or_planning_is_one_line(tmp_path):
     # during the library's imports (Python's own start-up, the first ~50 ms, is not ours to
     # catch), and during planning
     for delay in (0.3, 1.2):
-        proc = _cli("plan", "--urdf", "planar10", "--json", str(tmp_path / "r.json"))
+        long_plan = ["--method", "ilwr-pi2", "--updates", "20000"]  # seconds: still planning
+        proc = _cli("plan", "--urdf", "planar10", *long_plan, "--json", str(tmp_path / "r.json"))
         time.sleep(delay)
         proc.send_signal(signal.SIGINT)
         _, err = proc.communicate(timeout=60)
-        assert proc.returncode == 130, err
+        # 130, or killed by SIGINT itself (-2, what a shell also shows as 130): both say
+        # "interrupted"; what the user must see is the one line and no traceback
+        assert proc.returncode in (130, -signal.SIGINT), (proc.returncode, err)
         assert err.strip() == "alts-pin: error: interrupted", err
     assert list(tmp_path.iterdir()) == []
 
@@ -210,3 +213,26 @@ def test_sigterm_ends_a_sweep_like_ctrl_c_and_its_workers_with_it(tmp_path):
         time.sleep(0.5)
     else:
         pytest.fail("worker processes outlived the sweep by 20 s")
+
+
+def test_sigkill_of_a_sweep_leaves_no_worker_behind(tmp_path):
+    proc = _cli(
+        "reproduce", "--robot", "planar10", "--seeds", "20", "--jobs", "2", "--quiet",
+        "--out", str(tmp_path / "s"), start_new_session=True,
+    )  # fmt: skip
+    runs = tmp_path / "s" / "runs.jsonl"
+    deadline = time.monotonic() + 60
+    while time.monotonic() < deadline and (not runs.exists() or runs.read_text().count("\n") < 4):
+        time.sleep(0.2)  # both workers have run tasks (a worker that never got one idles
+    # until loky's own timeout: docs/reliability.md)
+    proc.kill()  # SIGKILL: no handler runs in the sweep's process
+    proc.communicate(timeout=30)
+    deadline = time.monotonic() + 20
+    while time.monotonic() < deadline:  # the workers notice within a second or two
+        try:
+            os.killpg(proc.pid, 0)
+        except ProcessLookupError:
+            return
+        time.sleep(0.5)
+    os.killpg(proc.pid, signal.SIGKILL)
+    pytest.fail("worker processes outlived a SIGKILLed sweep by 20 s")

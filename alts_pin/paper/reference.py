@@ -43,7 +43,7 @@ __all__ = [
 ]
 
 TRAJECTORY_TERMS = bound_mod.TRAJECTORY_TERMS
-WEIGHTS = cost_mod.CostWeights()  # eq. (31)
+WEIGHTS = bound_mod.WEIGHTS  # eq. (31)
 
 
 @dataclass(frozen=True)

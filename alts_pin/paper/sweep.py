@@ -10,6 +10,7 @@ from __future__ import annotations
 import contextlib
 import os
 import sys
+import threading
 import time
 from collections.abc import Iterator
 from dataclasses import dataclass, field
@@ -114,7 +115,32 @@ def _execute(todo: list[Run], keep: set[str], jobs: int, scheduler: str | None) 
 
     with _backend(scheduler):
         par = Parallel(n_jobs=-1 if scheduler else jobs, return_as="generator_unordered")
-        yield from par(delayed(run_one)(run, run.key in keep) for run in todo)
+        if scheduler:  # a cluster's workers are not ours to stop
+            yield from par(delayed(run_one)(run, run.key in keep) for run in todo)
+            return
+        me = os.getpid()
+        yield from par(delayed(_local_run)(run, run.key in keep, me) for run in todo)
+
+
+_WATCHED = False
+
+
+def _local_run(run: Run, keep: bool, parent: int) -> tuple[dict, dict | None]:
+    """`run_one` in a local worker process, which ends itself within a second of the sweep's
+    process dying (a SIGKILL leaves no handler to stop it)."""
+    global _WATCHED
+    if not _WATCHED and os.getpid() != parent:
+        _WATCHED = True
+        threading.Thread(target=_end_with, args=(parent,), daemon=True).start()
+    return run_one(run, keep)
+
+
+def _end_with(parent: int) -> None:
+    # the sweep's process is our parent: when it dies we are given to another (a zombie parent
+    # would still answer os.kill; a new parent pid is certain)
+    while os.getppid() == parent:
+        time.sleep(1.0)
+    os._exit(1)
 
 
 def _progress(total: int, initial: int, desc: str, quiet: bool):
