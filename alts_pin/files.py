@@ -8,6 +8,7 @@ replaced by a rename. No temporary file survives an error or a signal that Pytho
 
 from __future__ import annotations
 
+import hashlib
 import os
 import stat
 import tempfile
@@ -15,7 +16,7 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import IO
 
-__all__ = ["write_atomic", "write_bytes", "write_text"]
+__all__ = ["sha256_of", "write_atomic", "write_bytes", "write_text"]
 
 
 def _umask() -> int:
@@ -66,3 +67,13 @@ def write_text(path: str | os.PathLike, text: str) -> Path:
 def write_bytes(path: str | os.PathLike, data: bytes) -> Path:
     """Write `data` to `path` atomically (see `write_atomic`)."""
     return write_atomic(path, lambda fh: fh.write(data), binary=True)
+
+
+def sha256_of(path: str | os.PathLike | None, text: str | None = None) -> str | None:
+    """SHA-256 of a file's bytes (or of `text` when there is no file); None if it is gone."""
+    if path is not None:
+        try:
+            return hashlib.sha256(Path(path).read_bytes()).hexdigest()
+        except OSError:
+            return None
+    return hashlib.sha256(text.encode()).hexdigest() if text is not None else None

@@ -20,6 +20,7 @@ from .core.config import Config
 from .core.dmp import DMP, demo_derivatives, fit_weights, minimum_jerk, target_forcing
 from .core.optimum import optimum
 from .errors import ConfigError, TaskError
+from .files import sha256_of
 from .result import (
     BasisTrial,
     Cost,
@@ -223,7 +224,7 @@ def _result(task, method, seed, config, dmp, out, demo_q, plan_s, warnings, opti
         urdf=str(task.robot.urdf_path) if task.robot.urdf_path else None,
         warnings=warnings,
         optimality=optimality,
-        urdf_sha256=task.robot.urdf_sha256(),
+        urdf_sha256=sha256_of(task.robot.urdf_path, task.robot.urdf_xml),
     )
 
 

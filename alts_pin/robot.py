@@ -12,7 +12,6 @@ Pinocchio is imported here, in ik.py, chains.py and urdf.py, and by the viewer.
 from __future__ import annotations
 
 import contextlib
-import hashlib
 import math
 import os
 import sys
@@ -129,16 +128,6 @@ class Robot:
         mid = np.zeros(self.nq)
         mid[finite] = 0.5 * (self.lower[finite] + self.upper[finite])
         return self.follow_mimic(mid)
-
-    def urdf_sha256(self) -> str | None:
-        """SHA-256 of the URDF this robot was built from (its file, or its text); None if the
-        file is gone. A result keeps it, so that replaying it on an edited URDF is said."""
-        if self.urdf_path is not None:
-            try:
-                return hashlib.sha256(Path(self.urdf_path).read_bytes()).hexdigest()
-            except OSError:
-                return None
-        return hashlib.sha256(self.urdf_xml.encode()).hexdigest() if self.urdf_xml else None
 
     def default_q_fixed(self) -> np.ndarray:
         """The configuration holding the joints a task does not plan: 0 clipped into the limits."""

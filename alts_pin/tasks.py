@@ -246,6 +246,8 @@ def _is_pose(value: object) -> bool:
     return hasattr(value, "translation") and hasattr(value, "rotation") and hasattr(value, "act")
 
 
+# 68 lines on purpose: one pass over the labelled points keeps the IK seeding chain (each point
+# seeded from the previous one's solution, which makes a task reproducible) in one place.
 def _resolve_points(
     robot: Robot,
     joints: tuple[str, ...],

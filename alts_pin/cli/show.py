@@ -3,10 +3,10 @@
 from __future__ import annotations
 
 import argparse
-import hashlib
 import sys
 from pathlib import Path
 
+from ..files import sha256_of
 from ..result import Result
 from .base import PROG
 from .common import add_package_dir, add_view_options, print_result, view
@@ -42,7 +42,7 @@ def _say_if_the_urdf_changed(result: Result) -> None:
     if result.urdf is None or result.urdf_sha256 is None:
         return
     path = Path(result.urdf)
-    now = hashlib.sha256(path.read_bytes()).hexdigest() if path.is_file() else None
+    now = sha256_of(path)
     if now != result.urdf_sha256:
         what = "has changed" if now else "is gone"
         print(

@@ -163,6 +163,9 @@ def policy_phi(space: Space, w: np.ndarray) -> np.ndarray:
     return np.einsum("dtp,dp->dt", space.rows, w)[None]
 
 
+# 67 lines on purpose: Algorithm 1 is one loop whose state (the pool, the best rollout, the
+# stall count, the basis) every step reads; split into helpers it would no longer read as the
+# paper's algorithm.
 def learn(
     dmp: DMP,
     problem: Problem,
