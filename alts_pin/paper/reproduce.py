@@ -15,8 +15,9 @@ import time
 from collections.abc import Iterator
 from pathlib import Path
 
+from ..files import write_text
 from .grid import Grid, SweepError
-from .runs import RUNS_FILE, load_runs, write_atomic
+from .runs import RUNS_FILE, load_runs
 from .sweep import SweepStats, sweep
 from .tables import Summary, write_tables
 
@@ -83,5 +84,5 @@ def _reproduce(grid, out, jobs, quiet, scheduler, figures, log):
         "jobs": jobs,
         "cpus": os.cpu_count(),
     }
-    write_atomic(out / "timing.json", json.dumps(timing, indent=1) + "\n")
+    write_text(out / "timing.json", json.dumps(timing, indent=1) + "\n")
     return stats, summary, figs

@@ -1,8 +1,8 @@
 """The runs.jsonl store: one JSON line per finished run, appended durably, read back by key.
 
 A sweep appends each finished run as one line (flush + fsync), so an interrupted sweep resumes
-where it stopped; a line torn by a kill is cut off before the next append. Tables and figures
-are written atomically (a temporary file, then a rename), never half-written.
+where it stopped; a line torn by a kill is cut off (and kept aside) before the next append.
+Every other file of a sweep is written whole or not at all by `alts_pin.files`.
 """
 
 from __future__ import annotations
@@ -13,9 +13,7 @@ import os
 from collections.abc import Callable
 from pathlib import Path
 
-from ..files import write_text
-
-__all__ = ["RUNS_FILE", "append", "load_runs", "repair", "write_atomic"]
+__all__ = ["RUNS_FILE", "append", "load_runs", "repair"]
 
 RUNS_FILE = "runs.jsonl"
 
@@ -99,8 +97,3 @@ def append(fh, record: dict) -> None:
     fh.write(json.dumps(record, separators=(",", ":")) + "\n")
     fh.flush()
     os.fsync(fh.fileno())
-
-
-def write_atomic(path: Path, text: str) -> None:
-    """Write a text file through a temporary file and a rename: never a half-written file."""
-    write_text(path, text)

@@ -15,11 +15,12 @@ from pathlib import Path
 import numpy as np
 from threadpoolctl import threadpool_limits
 
+from ..files import write_text
 from ..planner import METHODS, make_dmp
 from . import reference as ref_mod
 from .grid import PASS_TOL, Grid
 from .presets import preset_task
-from .runs import RUNS_FILE, load_runs, write_atomic
+from .runs import RUNS_FILE, load_runs
 
 __all__ = [
     "Cell",
@@ -373,8 +374,8 @@ def write_tables(
     if records is None:
         records = load_runs(out / RUNS_FILE)
     s = summarize(grid, records)
-    write_atomic(out / "table.md", table_markdown(s))
-    write_atomic(out / "table.csv", table_csv(s))
+    write_text(out / "table.md", table_markdown(s))
+    write_text(out / "table.csv", table_csv(s))
     return s
 
 
