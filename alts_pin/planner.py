@@ -274,7 +274,7 @@ def _errors(task: Task, q: np.ndarray, qd: np.ndarray, ee: np.ndarray) -> Errors
     """Via and goal errors in joint space (rad, max over joints) and Cartesian space (mm)."""
     vias = []
     for v, m in zip(task.vias, task.via_steps, strict=True):
-        target = v.position if v.position is not None else task.robot.position(task.full_q(v.q))
+        target = task.via_position(v)
         mm = float(1e3 * np.linalg.norm(ee[m] - np.asarray(target)))
         vias.append(ViaError(v.t, float(np.abs(q[m] - v.q).max()), mm))
     goal_xyz = task.robot.position(task.full_q(task.goal))

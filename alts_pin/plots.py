@@ -226,7 +226,7 @@ def _path_panel(ax_p, result: Result, task: Task) -> None:
     names = "xyz"
     ax_p.plot(ee[:, a], ee[:, c], color=method_color(result.method), lw=1.4, label="end-effector")
     for v in task.vias:
-        p = 1000 * (v.position if v.position is not None else task.robot.position(task.full_q(v.q)))
+        p = 1000 * (task.via_position(v))
         ax_p.plot(p[a], p[c], "kx", ms=9, mew=2)
     goal = 1000 * task.robot.position(task.full_q(task.goal))
     ax_p.plot(goal[a], goal[c], "ko", mfc="none", ms=7)

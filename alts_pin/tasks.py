@@ -200,6 +200,12 @@ class Task:
         """Grid index m = round(t / dt) of each via point."""
         return tuple(round(v.t / self.dt) for v in self.vias)
 
+    def via_position(self, via: Via) -> np.ndarray:
+        """Where the frame must be at `via` (m, world): its landmark, else the FK of its q."""
+        if via.position is not None:
+            return via.position
+        return self.robot.position(self.full_q(via.q))
+
     def full_q(self, qp: object) -> np.ndarray:
         """Map planned-joint values (..., D) to full configurations (..., nq) using `q_fixed`."""
         return self.robot.full_configurations(self.joints, qp, self.q_fixed)

@@ -8,6 +8,7 @@ import sys
 
 from ..core.config import Config
 from ..errors import ConfigError
+from ..paper.tables import percent
 from ..planner import METHODS, Method
 from ..result import Result
 from .base import UsageError
@@ -89,7 +90,7 @@ def _took(r: Result) -> str:
 def certificate_line(r: Result, method: Method | None) -> str:
     """The certificate in words: the cost against J* of its basis, that against any DMP."""
     o = r.optimality
-    basis = f"that basis is within {_percent(o.basis_gap)} of any DMP trajectory"
+    basis = f"that basis is within {percent(o.basis_gap)} of any DMP trajectory"
     if method is not None and method.solver == "exact":
         return f"cost {_num(r.cost.total)} = the optimum of its basis; {basis}"
     exact = _exact_twin(method)
@@ -119,10 +120,6 @@ def _num(x: float) -> str:
     text = f"{x:.3g}"
     mant, e, exp = text.partition("e")
     return f"{mant}e{int(exp)}" if e else text
-
-
-def _percent(x: float) -> str:
-    return f"{100 * x:.2g} %" if abs(x) < 0.1 else f"{100 * x:.0f} %"
 
 
 def view(result: Result, args: argparse.Namespace, robot: object) -> int:

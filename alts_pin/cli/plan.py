@@ -10,6 +10,7 @@ import numpy as np
 
 from .. import demo as demo_mod
 from ..core.config import Config
+from ..paper.grid import TASKS
 from ..paper.presets import DEFAULT_VIA_TIME, paper_task
 from ..planner import METHODS, plan
 from ..tasks import Task, make_task, via_pairs
@@ -42,7 +43,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     add_package_dir(pl)
     pl.add_argument(
         "--task",
-        choices=("one-via", "two-via"),
+        choices=TASKS,
         default="one-via",
         help="which paper task (default: one-via)",
     )

@@ -8,6 +8,7 @@ import signal
 from pathlib import Path
 
 from ..core.config import Config
+from ..paper.grid import TASKS
 from ..paper.presets import PAPER_ROBOTS
 from ..planner import METHODS
 from .common import UsageError, planner_options
@@ -25,7 +26,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
         ),
     )
     rp.add_argument("--robot", required=True, choices=PAPER_ROBOTS)
-    rp.add_argument("--task", choices=("one-via", "two-via"), default="one-via")
+    rp.add_argument("--task", choices=TASKS, default="one-via")
     rp.add_argument(
         "--via-times",
         metavar="START:STOP:STEP|LIST",

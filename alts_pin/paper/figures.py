@@ -32,10 +32,17 @@ def _learns_basis(method: str) -> bool:
     return method in METHODS and METHODS[method].learns_basis
 
 
-def write_figures(grid: Grid, out: str | os.PathLike, summary: Summary | None = None) -> list[Path]:
-    """The figures of the paper's Sec. V for this grid, from runs.jsonl and results/*.json."""
+def write_figures(
+    grid: Grid,
+    out: str | os.PathLike,
+    summary: Summary | None = None,
+    records: dict[str, dict] | None = None,
+) -> list[Path]:
+    """The figures of the paper's Sec. V for this grid, from `out`/runs.jsonl (or the records
+    given) and results/*.json."""
     out = Path(out)
-    records = load_runs(out / RUNS_FILE)
+    if records is None:
+        records = load_runs(out / RUNS_FILE)
     s = summary or summarize(grid, records)
     written = []
     if len(grid.cases) > 1 and s.cells:

@@ -95,9 +95,7 @@ def arm_snapshots(
                 f"{t:g} s", pts[-1, :2], fontsize=7, xytext=(3, 3), textcoords="offset points"
             )
         for v, mstep in zip(task.vias, task.via_steps, strict=True):
-            target = 100 * (
-                v.position if v.position is not None else task.robot.position(task.full_q(v.q))
-            )
+            target = 100 * (task.via_position(v))
             ax.plot(target[0], target[1], "x", color="k", ms=10, mew=2)
             ax.plot(ee[mstep, 0], ee[mstep, 1], ".", color=method_color(m), ms=8)
         goal = 100 * task.robot.position(task.full_q(task.goal))
@@ -147,9 +145,7 @@ def track_3d(
         for v, mstep in zip(task.vias, task.via_steps, strict=True):
             arm = 1000 * _chain(task, r.q[mstep])
             ax.plot(arm[:, 0], arm[:, 1], arm[:, 2], "-o", color="0.5", ms=2.5, lw=1.5)
-            land = 1000 * (
-                v.position if v.position is not None else task.robot.position(task.full_q(v.q))
-            )
+            land = 1000 * (task.via_position(v))
             ax.scatter(*land, color="red", s=60, depthshade=False, label=f"landmark at {v.t:g} s")
         ax.scatter(*ee[0], color="k", marker="^", s=30, label="start")
         ax.scatter(*ee[-1], color="k", marker="s", s=30, label="end")

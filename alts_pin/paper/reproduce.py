@@ -73,7 +73,7 @@ def _reproduce(grid, out, jobs, quiet, scheduler, figures, log):
     if figures:
         from .figures import write_figures  # matplotlib only here, never in a worker
 
-        figs = write_figures(grid, out, summary)
+        figs = write_figures(grid, out, summary, records)
     in_grid = [records[r.key] for r in grid.runs() if r.key in records]
     timing = {
         "runs": len(in_grid),

@@ -316,10 +316,11 @@ def _fmt_ratio(c: Cell | None, bound: float) -> str:
 def _fmt_gaps(c: Cell | None) -> str:
     if c is None or c.optimizer_gap is None or c.basis_gap is None:
         return "—"
-    return f"{1 + c.optimizer_gap:.2f}× · {_percent(c.basis_gap)}"
+    return f"{1 + c.optimizer_gap:.2f}× · {percent(c.basis_gap)}"
 
 
-def _percent(x: float) -> str:
+def percent(x: float) -> str:
+    """A gap as people read it: 0.079 %, 1.6 %, 63 %."""
     return f"{100 * x:.2g} %" if abs(x) < 0.1 else f"{100 * x:.0f} %"
 
 
