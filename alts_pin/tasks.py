@@ -277,9 +277,8 @@ def _resolve_points(
     prev: np.ndarray | None = None
     given = None
     if seed is not None:  # its planned joints only: IK holds the others at q_fixed
-        given = q_fixed.copy()
-        given[idx] = _posture(robot, seed, "IK seed", joints, q_fixed)[idx]
-        given = robot.follow_mimic(given)
+        posture = _posture(robot, seed, "IK seed", joints, q_fixed)
+        given = robot.full_configurations(joints, posture[idx], q_fixed)
     first = True
     out = []
     for label, value in points:
@@ -293,8 +292,7 @@ def _resolve_points(
                 raise TaskError(f"{label}: values must be finite, got {arr.tolist()}")
             point_3 = arr.size == 3 and (cartesian is True or (cartesian is None and D != 3))
             if arr.size == D and not point_3:
-                q = q_fixed.copy()
-                q[idx] = arr
+                q = robot.full_configurations(joints, arr, q_fixed)
                 out.append((arr.copy(), robot.position(q)))
                 prev = q
                 continue
