@@ -113,24 +113,23 @@ def _build_from_file(path: Path) -> tuple[pin.Model, ET.Element]:
         raise RobotError(f"malformed URDF {path}: not well-formed XML ({exc})") from None
     except OSError as exc:
         raise RobotError(f"cannot read URDF {path}: {exc.strerror or exc}") from None
-    _check_root(root, str(path))
-    with c_stderr_captured() as log:
-        try:
-            return pin.buildModelFromUrdf(str(path)), root
-        except (ValueError, RuntimeError) as exc:
-            error = exc
-    raise RobotError(f"malformed URDF {path}: {urdfdom_reason(log) or error}")
+    return _build(root, str(path), lambda: pin.buildModelFromUrdf(str(path)), f"URDF {path}")
 
 
 def _build_from_xml(xml: str, name: str) -> tuple[pin.Model, ET.Element]:
-    root = ET.fromstring(xml)
-    _check_root(root, name)
+    return _build(ET.fromstring(xml), name, lambda: pin.buildModelFromXML(xml), f"URDF for {name}")
+
+
+def _build(root: ET.Element, where: str, build, what: str) -> tuple[pin.Model, ET.Element]:
+    """Check the parsed XML, then let Pinocchio build the model; urdfdom's own complaint (on C
+    stderr) becomes the error's reason."""
+    _check_root(root, where)
     with c_stderr_captured() as log:
         try:
-            return pin.buildModelFromXML(xml), root
+            return build(), root
         except (ValueError, RuntimeError) as exc:
             error = exc
-    raise RobotError(f"malformed URDF for {name}: {urdfdom_reason(log) or error}")
+    raise RobotError(f"malformed {what}: {urdfdom_reason(log) or error}")
 
 
 #: The most joints a URDF may have (a humanoid with hands has ~60); checked on the XML, before
