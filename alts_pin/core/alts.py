@@ -7,6 +7,7 @@ With `basis_learning="none"` it is plain PI²; with "restart" the same trigger a
 with the basis kept (the control that isolates what the new basis brings).
 """
 
+import functools
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Literal
@@ -58,27 +59,36 @@ class Rollouts:
 @dataclass
 class Space:
     """The current basis with everything derived from it on the grid (computed once per basis,
-    not per update)."""
+    not per update; what only the PI² loop uses is computed when it first asks)."""
 
     basis: Basis
     rows: np.ndarray  # G = h B̄, (D, N+1, P)
     rows_sq: np.ndarray  # |G_t|², (D, N+1)
     dominant: np.ndarray | None  # PI²-DP: most active kernel per joint and step
     coef: np.ndarray | None  # PI²-DP: G_t,i* + G_t,i*+Γ, (D, N+1)
-    gain2: np.ndarray  # E[δφ²] per unit variance of ε, (D, N+1)
-    explore_t: np.ndarray  # δφ per unit exploration parameter, (D, n, N+1)
-    maps: pi2.UpdateMaps  # the rows' part of eqs. (16)–(20)
 
     @classmethod
     def of(cls, dmp: DMP, basis: Basis, dual: bool) -> "Space":
         rows = dmp.rows(basis)
         dom = dominant_kernel(dmp.s, basis) if dual else None
         coef = pi2.dual_coefficients(rows, dom) if dual else None
-        rows_sq = np.einsum("dtp,dtp->dt", rows, rows)
-        gain2 = pi2.exploration_gain(rows, dom)
-        explore_t = np.ascontiguousarray(pi2.exploration_rows(rows, dom, coef).transpose(0, 2, 1))
-        maps = pi2.update_maps(rows, dmp.n_steps)
-        return cls(basis, rows, rows_sq, dom, coef, gain2, explore_t, maps)
+        return cls(basis, rows, np.einsum("dtp,dtp->dt", rows, rows), dom, coef)
+
+    @property
+    def gain2(self) -> np.ndarray:
+        """E[δφ²] per unit variance of ε, (D, N+1) (`pi2.exploration_gain`, from what is here)."""
+        return self.rows_sq if self.coef is None else self.coef**2
+
+    @functools.cached_property
+    def explore_t(self) -> np.ndarray:
+        """δφ per unit exploration parameter, (D, n, N+1)."""
+        rows = pi2.exploration_rows(self.rows, self.dominant, self.coef)
+        return np.ascontiguousarray(rows.transpose(0, 2, 1))
+
+    @functools.cached_property
+    def maps(self) -> pi2.UpdateMaps:
+        """The rows' part of eqs. (16)–(20)."""
+        return pi2.update_maps(self.rows, self.rows.shape[1] - 1)
 
     @property
     def n_explore(self) -> int:
@@ -223,9 +233,10 @@ def learn(
         if kept:
             # φ and the trajectory costs of the reused rollouts do not depend on the basis:
             # keep them (same rollout budget as without a change), re-priced on the new basis.
-            pool = pool.rebased(space, trial, problem.weights) if pool is not None else None
+            if trial is not space:  # the restart control keeps its basis: nothing to redo
+                pool = pool.rebased(space, trial, problem.weights) if pool is not None else None
+                resp = Response.of(dmp, trial, problem, window)
             space, w, J = trial, w_new, J_new
-            resp = Response.of(dmp, space, problem, window)
             gw, x, _ = resp.policy(space, w)
             best = _better(best, None, gw, J)
         event = "kept" if kept else "reverted"
@@ -254,7 +265,7 @@ def _try_basis(dmp, problem, space, best, elites, config, rng, basis_learning, d
         basis = learn_basis(dmp, problem, space.basis, phi, config, rng)
     else:
         basis = space.basis
-    trial = Space.of(dmp, basis, dual)
+    trial = space if basis is space.basis else Space.of(dmp, basis, dual)
     f = dmp.forcing(best[0][0], problem.scale)
     w = fit_weights(trial.rows, f, problem.scale, config.ridge)
     return trial, w, evaluate(dmp, trial, problem, policy_phi(trial, w))
