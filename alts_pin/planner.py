@@ -154,7 +154,7 @@ def certificate(dmp: DMP, problem: Problem, out: Learned) -> Optimality:
     and that against the any-trajectory bound (`core.bound`), both with the basis's basis term,
     so that cost ≥ optimum ≥ bound compare like with like."""
     t0 = time.perf_counter()
-    opt = optimum(dmp, out.basis, problem)
+    opt = out.optimum or optimum(dmp, out.basis, problem)  # the exact methods solved it
     basis_term = opt.terms["basis"]
     lower = bound(dmp, problem).total + basis_term
     cost = float(out.final.total[0])

@@ -10,7 +10,7 @@ with the basis kept (the control that isolates what the new basis brings).
 import functools
 from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import Literal
+from typing import TYPE_CHECKING, Literal
 
 import numpy as np
 
@@ -20,6 +20,9 @@ from .basis import Basis, dominant_kernel, uniform_width
 from .config import Config
 from .dmp import DMP, fit_weights
 from .response import Response
+
+if TYPE_CHECKING:  # the type only: optimum imports this module
+    from .optimum import Optimum
 
 BasisLearning = Literal["none", "restart", "gmm"]
 _POINTS = 800  # at most this many (s, a_f) points per joint go into k-means and EM-GMM
@@ -158,6 +161,7 @@ class Learned:
     history: list[Update] = field(default_factory=list)
     bases: list[BasisTrial] = field(default_factory=list)
     rollouts: int = 0
+    optimum: "Optimum | None" = None  # J* of `basis`, when the run solved it (core/exact.py)
 
 
 def evaluate(dmp: DMP, space: Space, problem: Problem, phi: np.ndarray) -> Rollouts:

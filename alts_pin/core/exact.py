@@ -62,7 +62,7 @@ def solve(
     opt = optimum(dmp, basis, problem)
     space = start if basis is start.basis else alts.Space.of(dmp, basis, dual=False)
     final = alts.evaluate(dmp, space, problem, alts.policy_phi(space, opt.w))
-    return alts.Learned(basis, opt.w, final, initial, [], trials, 0)
+    return alts.Learned(basis, opt.w, final, initial, [], trials, 0, opt)
 
 
 def search_basis(
