@@ -187,8 +187,10 @@ def _costs_at(dmp, problem, stack: np.ndarray, w: np.ndarray) -> np.ndarray:
     c, d, _ = stack.shape
     basis, wide = _basis(stack.reshape(c * d, -1)), _wide(problem, c)
     space = alts.Space.of(dmp, basis, dual=False)
-    r = alts.evaluate(dmp, space, wide, alts.policy_phi(space, np.tile(w, (c, 1))))
-    terms = cost_mod.step_costs(r.q, r.qd, r.qdd, r.f, space.rows_sq, wide.targets, wide.weights)
+    # evaluate's rollout, priced once here per joint (evaluate sums over the joints)
+    f = dmp.forcing(alts.policy_phi(space, np.tile(w, (c, 1))), wide.scale)
+    q, qd, qdd = dmp.integrate(wide.x0, wide.goal, f)
+    terms = cost_mod.step_costs(q, qd, qdd, f, space.rows_sq, wide.targets, wide.weights)
     return sum(v[0].sum(axis=-1) for v in terms.values()).reshape(c, d)
 
 
