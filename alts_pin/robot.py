@@ -118,9 +118,9 @@ class Robot:
         return tuple(n for n in self.joint_names if n not in mimics)
 
     def neutral(self) -> np.ndarray:
-        """Pinocchio's neutral configuration (zero angles), clipped into the limits."""
-        neutral = self.angles(pin.neutral(self.model))
-        return self.follow_mimic(np.clip(neutral, self.lower, self.upper))
+        """Pinocchio's neutral configuration, clipped into the limits: zero for every joint kind
+        we load (revolute, prismatic, continuous), so the held configuration itself."""
+        return self.default_q_fixed()
 
     def middle(self) -> np.ndarray:
         """The middle of each joint's limits (0 where a limit is infinite)."""
