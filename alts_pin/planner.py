@@ -98,6 +98,7 @@ def plan(
     acceleration_limit: float | list[float] | None = None,
     via_tolerance: tuple[float, float] = checks.VIA_TOLERANCE,
     progress: Callable[[int, int], None] | None = None,
+    profile: str | None = None,
     **options,
 ) -> Result:
     """Learn a trajectory for `task` with `method`; options are `Config` fields.
@@ -109,12 +110,13 @@ def plan(
     against `acceleration_limit`) and `Result.ok` (limits held, every via within
     `via_tolerance` = (rad, mm)); what fails is also a line of `Result.warnings`. Nothing is
     raised for those: the caller decides (the CLI's --strict exits 3). `progress(u, U)` is
-    called before each PI² update u of U (the CLI's progress bar).
+    called before each PI² update u of U (the CLI's progress bar). `profile` names a set of
+    options (`core.config.PROFILES`: "paper" is the paper's protocol) that `options` override.
     """
     if method not in METHODS:
         raise ConfigError(f"unknown method {method!r}; known: {', '.join(METHODS)}")
     seed = _seed(seed)
-    config = Config.from_options(**options)
+    config = Config.from_options(profile, **options)
     m = METHODS[method]
     t0 = time.perf_counter()
     with threadpool_limits(1):  # one thread: BLAS/OpenMP oversubscribed the 2 cores here
@@ -225,6 +227,7 @@ def _result(task, method, seed, config, dmp, out, demo_q, plan_s, warnings, opti
         warnings=warnings,
         optimality=optimality,
         urdf_sha256=sha256_of(task.robot.urdf_path, task.robot.urdf_xml),
+        best_update=out.best_update,
     )
 
 

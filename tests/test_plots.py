@@ -13,7 +13,8 @@ from alts_pin.planner import plan
 def scara_runs():
     task = paper_task(load_robot("scara"), two_via=True)
     # enough updates for ALTS to try a few bases
-    return task, {m: plan(task, m, seed=0, updates=120, stall=0.02) for m in ("lwr-pi2", "alts")}
+    opts = {"updates": 120, "stall": 0.02, "profile": "paper"}  # the paper's trigger: fires early
+    return task, {m: plan(task, m, seed=0, **opts) for m in ("lwr-pi2", "alts")}
 
 
 def test_one_run_figures(scara_runs, tmp_path, not_blank):

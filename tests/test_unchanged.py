@@ -39,7 +39,7 @@ def _digest(result: ap.Result) -> str:
 
 def _digests(robot: str) -> dict[str, str]:
     task = ap.paper_task(robot, via=1.5)
-    return {f"{robot}/{m}": _digest(ap.plan(task, m, seed=0)) for m in RECORDED}
+    return {f"{robot}/{m}": _digest(ap.plan(task, m, seed=0, profile="paper")) for m in RECORDED}
 
 
 @pytest.mark.parametrize("robot", ROBOTS)

@@ -6,7 +6,7 @@ from __future__ import annotations
 import argparse
 import sys
 
-from ..core.config import Config
+from ..core.config import PROFILES, Config
 from ..errors import ConfigError
 from ..paper.tables import percent
 from ..planner import METHODS, Method
@@ -36,16 +36,28 @@ def add_package_dir(parser: argparse.ArgumentParser) -> None:
     )
 
 
+def profile_name(text: str) -> str:
+    """A known profile's name (`core.config.PROFILES`), else a usage error that lists them."""
+    if text not in PROFILES:
+        raise UsageError(f"unknown profile {text!r}; known: {', '.join(PROFILES)}")
+    return text
+
+
 def planner_options(args: argparse.Namespace) -> dict:
     """Config options from the flags and --set KEY=VALUE (typed by `Config.parse`)."""
     options = {k: getattr(args, k) for k in ("updates", "rollouts", "basis", "noise")}
     options = {k: v for k, v in options.items() if v is not None}
+    if getattr(args, "profile", None):
+        options["profile"] = args.profile
     for item in args.set:
         key, sep, text = item.partition("=")
         key = key.strip().replace("-", "_")
         if not sep:
             raise UsageError(f"--set: expected KEY=VALUE, got {item!r}")
         try:
+            if key == "profile":  # a named set of options (core.config.PROFILES), not one
+                options[key] = profile_name(text.strip())
+                continue
             options[key] = Config.parse(key, text)
         except ConfigError as exc:  # a malformed command line: exit 2, as argparse's own errors
             raise UsageError(f"--set {exc}") from None
@@ -76,7 +88,10 @@ def _progress(r: Result, method: Method | None) -> str:
     kept, reverted = events.count("kept"), events.count("reverted")
     what = "basis changes" if method is None or method.learns_basis else "restarts"
     changes = f"; {what} {kept} kept / {reverted} reverted" if events else ""
-    return f"{len(r.history)} updates, {r.rollouts} rollouts{changes}"
+    answer = (
+        "" if r.best_update is None else f"; the answer is the policy of update {r.best_update}"
+    )
+    return f"{len(r.history)} updates, {r.rollouts} rollouts{changes}{answer}"
 
 
 def _took(r: Result) -> str:

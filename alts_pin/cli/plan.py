@@ -9,7 +9,7 @@ import sys
 import numpy as np
 
 from .. import demo as demo_mod
-from ..core.config import Config
+from ..core.config import PROFILES, Config
 from ..paper.grid import TASKS
 from ..paper.presets import DEFAULT_VIA_TIME, paper_task
 from ..planner import METHODS, plan
@@ -92,6 +92,12 @@ def _add_planner_options(pl: argparse.ArgumentParser) -> None:
     g = pl.add_argument_group("planner")
     g.add_argument("--method", choices=tuple(METHODS), default="alts", help="default: alts")
     g.add_argument("--seed", type=int, default=0, help="seed of every random draw (default 0)")
+    g.add_argument(
+        "--profile",
+        choices=tuple(PROFILES),
+        help="a named set of options: 'paper' is the paper's protocol (fixed annealed "
+        "exploration, per-step credit, last policy); default: ours (docs/algorithm.md §12)",
+    )
     g.add_argument("--updates", type=int, help=f"PI² updates (default {Config.updates})")
     g.add_argument("--rollouts", type=int, help=f"rollouts per update (default {Config.rollouts})")
     g.add_argument("--basis", type=int, help=f"kernels Γ per joint (default {Config.basis})")

@@ -7,7 +7,7 @@ import os
 import signal
 from pathlib import Path
 
-from ..core.config import Config
+from ..core.config import PROFILES, Config
 from ..paper.grid import TASKS
 from ..paper.presets import PAPER_ROBOTS
 from ..planner import METHODS
@@ -53,6 +53,13 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
         help="run on a Dask cluster through joblib's dask backend, e.g. tcp://host:8786",
     )
     rp.add_argument("--no-figures", action="store_true", help="tables only")
+    rp.add_argument(
+        "--profiles",
+        metavar="LIST",
+        default="default,paper",
+        help=f"the option profiles to run, first is the main one (default default,paper; known: "
+        f"{', '.join(PROFILES)})",
+    )
     rp.add_argument("--updates", type=int, help=f"PI² updates (default {Config.updates})")
     rp.add_argument(
         "--set",
@@ -93,14 +100,24 @@ def run(args: argparse.Namespace) -> int:
             raise UsageError(
                 f"--basis-counts: expected whole numbers like 4,6,10, got {args.basis_counts!r}"
             ) from None
-    grid = make_grid(
-        args.robot, args.task, times, args.seeds, methods, counts, options, quick=args.quick
-    )
+    profiles = [p.strip() for p in args.profiles.split(",") if p.strip()]
+    bad = [p for p in profiles if p not in PROFILES] or len(set(profiles)) != len(profiles)
+    if not profiles or bad:
+        raise UsageError(
+            f"--profiles: expected distinct names among {', '.join(PROFILES)}, "
+            f"got {args.profiles!r}"
+        )
+    if "profile" in options:
+        raise UsageError("--set profile=...: give the profiles with --profiles")
+    grids = [
+        make_grid(args.robot, args.task, times, args.seeds, methods, counts, options, args.quick, p)
+        for p in profiles
+    ]
     out = Path(args.out or f"out/reproduce/{args.robot}-{args.task}")
     previous = signal.signal(signal.SIGTERM, _as_interrupt)  # SIGTERM ends like Ctrl-C
     try:
-        _, summary, figs = reproduce(
-            grid, out, args.jobs, args.quiet, args.scheduler, figures=not args.no_figures
+        _, summaries, figs = reproduce(
+            grids, out, args.jobs, args.quiet, args.scheduler, figures=not args.no_figures
         )
     except KeyboardInterrupt:
         if args.jobs != 1:
@@ -111,8 +128,12 @@ def run(args: argparse.Namespace) -> int:
         ) from None
     finally:
         signal.signal(signal.SIGTERM, previous)
-    print("\n".join(headline(summary)))
-    for path in (out / "table.md", out / "table.csv", *figs):
+    for summary in summaries:
+        print(f"profile {summary.grid.profile}:")
+        print("\n".join(headline(summary)))
+    tables = [out / "table.md", out / "table.csv"]
+    tables += [out / f"table-{s.grid.profile}.csv" for s in summaries[1:]]
+    for path in (*tables, *figs):
         print(f"wrote {path}")
     return 0
 

@@ -7,24 +7,25 @@ With `basis_learning="none"` it is plain PI²; with "restart" the same trigger a
 with the basis kept (the control that isolates what the new basis brings).
 """
 
-import functools
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Literal
 
 import numpy as np
 
-from . import cluster, pi2
+from . import cluster
 from . import cost as cost_mod
-from .basis import Basis, dominant_kernel, uniform_width
+from .basis import Basis, uniform_width
 from .config import Config
 from .dmp import DMP, fit_weights
+from .learner import Branch, Pool, Space, step
 from .response import Response
 
 if TYPE_CHECKING:  # the type only: optimum imports this module
     from .optimum import Optimum
 
 BasisLearning = Literal["none", "restart", "gmm"]
+SETTLED = 0.01  # the policy is within 1 % of its branch's best: it has converged (stall rule)
 _POINTS = 800  # at most this many (s, a_f) points per joint go into k-means and EM-GMM
 
 
@@ -57,75 +58,6 @@ class Rollouts:
     @property
     def total(self) -> np.ndarray:
         return self.step.sum(axis=-1)
-
-
-@dataclass
-class Space:
-    """The current basis with everything derived from it on the grid (computed once per basis,
-    not per update; what only the PI² loop uses is computed when it first asks)."""
-
-    basis: Basis
-    rows: np.ndarray  # G = h B̄, (D, N+1, P)
-    rows_sq: np.ndarray  # |G_t|², (D, N+1)
-    dominant: np.ndarray | None  # PI²-DP: most active kernel per joint and step
-    coef: np.ndarray | None  # PI²-DP: G_t,i* + G_t,i*+Γ, (D, N+1)
-
-    @classmethod
-    def of(cls, dmp: DMP, basis: Basis, dual: bool) -> "Space":
-        rows = dmp.rows(basis)
-        dom = dominant_kernel(dmp.s, basis) if dual else None
-        coef = pi2.dual_coefficients(rows, dom) if dual else None
-        return cls(basis, rows, np.einsum("dtp,dtp->dt", rows, rows), dom, coef)
-
-    @property
-    def gain2(self) -> np.ndarray:
-        """E[δφ²] per unit variance of ε, (D, N+1) (`pi2.exploration_gain`, from what is here)."""
-        return self.rows_sq if self.coef is None else self.coef**2
-
-    @functools.cached_property
-    def explore_t(self) -> np.ndarray:
-        """δφ per unit exploration parameter, (D, n, N+1)."""
-        rows = pi2.exploration_rows(self.rows, self.dominant, self.coef)
-        return np.ascontiguousarray(rows.transpose(0, 2, 1))
-
-    @functools.cached_property
-    def maps(self) -> pi2.UpdateMaps:
-        """The rows' part of eqs. (16)–(20)."""
-        return pi2.update_maps(self.rows, self.rows.shape[1] - 1)
-
-    @property
-    def n_explore(self) -> int:
-        """Exploration parameters per joint: one per kernel (PI²-DP) or per weight (PI²)."""
-        return self.basis.n_kernels if self.dominant is not None else self.rows.shape[-1]
-
-
-@dataclass
-class _Pool:
-    """The rollouts an update weighs: φ (K, D, N+1) and eq. (31) per step (K, N) — all PI²
-    needs, and what basis learning and the refit read (φ) of the elites and the best."""
-
-    phi: np.ndarray
-    step: np.ndarray
-    total: np.ndarray = field(init=False)  # (K,)
-
-    def __post_init__(self):
-        self.total = self.step.sum(axis=-1)
-
-    def take(self, idx) -> "_Pool":
-        return _Pool(self.phi[idx], self.step[idx])
-
-    def joined(self, older: "_Pool | None") -> "_Pool":
-        if older is None:
-            return self
-        return _Pool(np.concatenate([self.phi, older.phi]), np.concatenate([self.step, older.step]))
-
-    def rebased(self, old: Space, new: Space, weights: cost_mod.CostWeights) -> "_Pool":
-        """The same rollouts with eq. (31)'s basis term priced on another basis (φ and the
-        trajectory terms do not depend on the basis)."""
-        n = self.step.shape[-1]
-        return _Pool(
-            self.phi, self.step + weights.basis * (new.rows_sq - old.rows_sq)[:, :n].sum(0)
-        )
 
 
 @dataclass(frozen=True)
@@ -162,6 +94,7 @@ class Learned:
     bases: list[BasisTrial] = field(default_factory=list)
     rollouts: int = 0
     optimum: "Optimum | None" = None  # J* of `basis`, when the run solved it (core/exact.py)
+    best_update: int | None = None  # the update after which the answer was found (`best`)
 
 
 def evaluate(dmp: DMP, space: Space, problem: Problem, phi: np.ndarray) -> Rollouts:
@@ -177,9 +110,6 @@ def policy_phi(space: Space, w: np.ndarray) -> np.ndarray:
     return np.einsum("dtp,dp->dt", space.rows, w)[None]
 
 
-# 67 lines on purpose: Algorithm 1 is one loop whose state (the pool, the best rollout, the
-# stall count, the basis) every step reads; split into helpers it would no longer read as the
-# paper's algorithm.
 def learn(
     dmp: DMP,
     problem: Problem,
@@ -195,70 +125,145 @@ def learn(
     `progress(u)` is called before update u (for a progress bar).
 
     The updates run on `Response` (costs per step, no trajectories); the initial and final
-    policies and every refit are rolled out in full by `evaluate`.
+    policies and every refit are rolled out in full by `evaluate`. The episodic learner
+    (`config.learner == "pibb"`) explores every weight, so `dual` applies to "pi2" only.
     """
+    dual = dual and config.learner == "pi2"
     space = Space.of(dmp, basis, dual)
-    window = dmp.transient()
-    resp = Response.of(dmp, space, problem, window)
+    run = _Run(dmp, problem, config, rng, progress)
     first = evaluate(dmp, space, problem, policy_phi(space, w))
-    out = Learned(basis, w, first, first)
-    gw, x, J = resp.policy(space, w)
-    best = (gw[None], J)  # φ and cost of the lowest-cost single rollout so far
-    pool: _Pool | None = None
-    stalls, alternations, n_rollouts = 0, 0, 0
-    for u in range(config.updates):
-        if progress is not None:
-            progress(u)
-        level = config.noise * config.anneal ** (u / max(config.updates - 1, 1))  # geometric
-        pool, w, n_new = _pi2_update(space, resp, w, gw, x, pool, config, rng, level)
-        n_rollouts += n_new
-        J_prev = J
-        gw, x, J = resp.policy(space, w)
-        best = _better(best, pool, gw, J)
-        order = np.argsort(pool.total, kind="stable")
-        elites = order[: config.elites]
-        stalls = stalls + 1 if (J_prev - J) < config.stall * J_prev else 0
+    run.out = Learned(basis, w, first, first)
+    b = Branch.start(space, Response.of(dmp, space, problem, run.window), w, config)
+    run.best, run.answer = (b.gw[None], b.J), (b.J, space, w, 0)
+    alternations = 0
+    while run.can_go(b):
+        b, order = run.advance(b)
         if (
             basis_learning == "none"
-            or stalls < config.patience
+            or b.stalls < config.patience
             or alternations >= config.alternations
         ):
-            pool = pool.take(order[: config.reuse]) if config.reuse else None
-            out.history.append(Update(u + 1, J, n_rollouts))
+            b.pool = _reused(b.pool, order, config)
+            run.record(b)
             continue
-        stalls, alternations = 0, alternations + 1
+        b.stalls, alternations = 0, alternations + 1
+        elites = b.pool.phi[order[: config.elites]]
         trial, w_new, refit = _try_basis(
-            dmp, problem, space, best, pool.phi[elites], config, rng, basis_learning, dual
+            dmp, problem, b.space, run.best, elites, config, rng, basis_learning, dual
         )
-        pool = pool.take(order[: config.reuse]) if config.reuse else None
-        J_new = float(refit.total[0])
-        kept = J_new <= J  # monotone improvement, enforced: a worse basis is reverted
-        out.bases.append(BasisTrial(u + 1, trial.basis, J, J_new, kept))
-        if kept:
-            # φ and the trajectory costs of the reused rollouts do not depend on the basis:
-            # keep them (same rollout budget as without a change), re-priced on the new basis.
-            if trial is not space:  # the restart control keeps its basis: nothing to redo
-                pool = pool.rebased(space, trial, problem.weights) if pool is not None else None
-                resp = Response.of(dmp, trial, problem, window)
-            space, w, J = trial, w_new, J_new
-            gw, x, _ = resp.policy(space, w)
-            best = _better(best, None, gw, J)
-        event = "kept" if kept else "reverted"
-        out.history.append(Update(u + 1, J, n_rollouts, kept and basis_learning == "gmm", event))
-    final = evaluate(dmp, space, problem, policy_phi(space, w))
-    out.basis, out.w, out.final, out.rollouts = space.basis, w, final, n_rollouts
+        b.pool = _reused(b.pool, order, config)
+        b = run.contest(b, trial, w_new, float(refit.total[0]), basis_learning)
+    if config.best:
+        _, space, w, run.out.best_update = run.answer
+    else:
+        space, w = b.space, b.w
+    out = run.out
+    out.basis, out.w, out.rollouts = space.basis, w, run.n_rollouts
+    out.final = evaluate(dmp, space, problem, policy_phi(space, w))
     return out
 
 
-def _pi2_update(space, resp, w, gw, x, pool, config, rng, level):
-    """One PI² / PI²-DP update (eqs. 15–20) from the policy w (φ = gw, columns x): new noisy
-    rollouts joined to the reused pool, path probabilities, Δw. Returns (pool, w, new rollouts)."""
-    n_new = config.rollouts if pool is None else config.rollouts - config.reuse
-    eps = pi2.sample(rng, n_new, pi2.sigma_for(resp.rms, level), space.n_explore)
-    phi = gw[None] + pi2.perturbation(space.rows, eps, explore_t=space.explore_t)
-    pool = _Pool(phi, resp.noisy(phi, x, eps)).joined(pool)
-    P = pi2.probabilities(pi2.cost_to_go(pool.step), config.eliteness)
-    return pool, w + pi2.update(space.rows, pool.phi, w, P, space.maps, gw), n_new
+@dataclass
+class _Run:
+    """The state of a learning run that outlives a branch: update and rollout counts, the best
+    single rollout (what a refit imitates), the answer (the best noiseless policy: cost, space,
+    w, update) and the history."""
+
+    dmp: DMP
+    problem: Problem
+    config: Config
+    rng: np.random.Generator
+    progress: Callable[[int], None] | None
+    u: int = 0
+    n_rollouts: int = 0
+    best: tuple | None = None
+    answer: tuple | None = None
+    out: Learned | None = None
+
+    def __post_init__(self):
+        self.window = self.dmp.transient()
+        c = self.config
+        self.budget = c.rollouts + (c.updates - 1) * (c.rollouts - c.reuse)  # 2,505 by default
+
+    def can_go(self, b: Branch) -> bool:
+        """Another update fits: fewer than `updates` so far and its rollouts within the budget."""
+        need = self.config.rollouts if b.pool is None else self.config.rollouts - self.config.reuse
+        return self.u < self.config.updates and self.n_rollouts + need <= self.budget
+
+    def advance(self, b: Branch) -> tuple[Branch, np.ndarray]:
+        """One update of b; returns it with its stall count, and its pool's order by cost."""
+        c = self.config
+        if self.progress is not None:
+            self.progress(self.u)
+        level = c.noise * c.anneal ** (self.u / max(c.updates - 1, 1))  # geometric
+        before = self._judged(b)
+        b, n_new = step(b, c, self.rng, level)
+        self.u, self.n_rollouts = self.u + 1, self.n_rollouts + n_new
+        self.best = _better(self.best, b.pool, b.gw, b.J)
+        self._offer(b.J, b.space, b.w)
+        # a stall: the cost the learner answers with fell by less than `stall` (relative); with
+        # `best`, only while the policy is at that answer (within SETTLED): a policy that wanders
+        # above its best while a too wide exploration contracts has not converged
+        stalled = (before - self._judged(b)) < c.stall * before
+        if c.best and b.J > (1.0 + SETTLED) * b.best[0]:
+            stalled = False
+        b.stalls = b.stalls + 1 if stalled else 0
+        return b, np.argsort(b.pool.total, kind="stable")
+
+    def record(self, b: Branch, kept: bool = False, event: str | None = None) -> None:
+        """The history entry of the update just made (the answer's cost if `best`, else b's)."""
+        cost = self.answer[0] if self.config.best else b.J
+        self.out.history.append(Update(self.u, cost, self.n_rollouts, kept, event))
+
+    def contest(self, b: Branch, trial: Space, w_new, J_new: float, basis_learning) -> Branch:
+        """Keep the candidate (trial, w_new, its refit's cost J_new) or the incumbent b.
+
+        race = 0 (the paper): the candidate is kept if its refit is not worse than b now.
+        race > 0: both continue `race` updates each, in turn, on the budget, and the one whose
+        best policy is lower is kept — the refit's own cost predicts little (docs §12).
+        """
+        resp = (
+            b.resp if trial is b.space else Response.of(self.dmp, trial, self.problem, self.window)
+        )
+        cand = b.on(trial, resp, w_new, self.config)
+        cand.J, cand.best = J_new, (J_new, w_new)  # the refit's full rollout prices it
+        self._offer(J_new, trial, w_new)
+        self.best = _better(self.best, None, cand.gw, J_new)
+        before = b.J
+        if self.config.race:
+            self.record(b)  # the update that stalled
+            racing = [b, cand]
+            for _ in range(self.config.race):
+                for i, r in enumerate(racing):
+                    if self.can_go(r):
+                        r, order = self.advance(r)
+                        r.pool = _reused(r.pool, order, self.config)
+                        self.record(r)
+                        racing[i] = r
+            b, cand = racing
+            before, after = b.best[0], cand.best[0]
+            kept = after < before
+            self.out.history.pop()  # its last entry is written again below, with the event
+        else:
+            after = J_new
+            kept = J_new <= b.J  # monotone improvement, enforced: a worse basis is reverted
+        self.out.bases.append(BasisTrial(self.u, trial.basis, before, after, kept))
+        winner = cand if kept else b
+        winner.stalls = 0
+        self.record(winner, kept and basis_learning == "gmm", "kept" if kept else "reverted")
+        return winner
+
+    def _judged(self, b: Branch) -> float:
+        return b.best[0] if self.config.best else b.J
+
+    def _offer(self, J: float, space: Space, w: np.ndarray) -> None:
+        if J < self.answer[0]:
+            self.answer = (J, space, w, self.u)
+
+
+def _reused(pool: Pool, order: np.ndarray, config: Config) -> Pool | None:
+    """The best `reuse` rollouts of the pool, for the next update (None without reuse)."""
+    return pool.take(order[: config.reuse]) if config.reuse else None
 
 
 def _try_basis(dmp, problem, space, best, elites, config, rng, basis_learning, dual):
@@ -275,7 +280,7 @@ def _try_basis(dmp, problem, space, best, elites, config, rng, basis_learning, d
     return trial, w, evaluate(dmp, trial, problem, policy_phi(trial, w))
 
 
-def _better(best: tuple, pool: _Pool | None, gw: np.ndarray, J: float) -> tuple:
+def _better(best: tuple, pool: Pool | None, gw: np.ndarray, J: float) -> tuple:
     """(φ (1, D, N+1), cost) of the lowest-cost single rollout among the best so far, a pool
     and the policy (φ = gw, cost J)."""
     phi, cost = best

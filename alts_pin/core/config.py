@@ -18,12 +18,12 @@ class Config:
     rollouts: int = 10  # K per update, as in the original PI² code
     reuse: int = 5  # best rollouts of the last update kept (the original PI² code: 5 of 10)
     basis: int = 10  # Γ kernels per joint
-    noise: float = 10.0  # RMS forcing perturbation at the first update (held-out calibration)
-    anneal: float = 0.01  # noise at the last update, as a fraction of the first (geometric)
+    noise: float = 15.0  # RMS forcing perturbation at the first update (held-out calibration)
+    anneal: float = 1.0  # noise at the last update, as a fraction of the first (geometric)
     eliteness: float = 10.0  # h_e of eq. (19)
     elites: int = 5  # rollouts whose forcing feeds basis learning
     stall: float = 1e-3  # relative cost decrease below which an update counts as a stall
-    patience: int = 3  # stalls in a row that trigger basis learning (Algorithm 1, line 13)
+    patience: int = 50  # stalls in a row that trigger basis learning (the paper: 3)
     alternations: int = 10  # MaxIter: at most this many basis-learning steps
     width_floor: float = 0.5  # smallest learned width, as a fraction of the uniform width
     goal_scaling: bool = True  # forcing × (g − x0) as in the paper; False: forcing × 1
@@ -33,6 +33,15 @@ class Config:
     rho: float = 0.75  # ϱ: the phase reaches 1 and h = 0.5 at t = ϱτ
     tau: float | None = None  # phase time base τ (s); None: the task duration
     tau_x: float | None = None  # transformation time base (s); None: duration / 4
+    # The learner (docs/algorithm.md §12). "pibb": per-joint episodic credit, exploration per
+    # weight and constant over a rollout, Δw = Σ P (θ − w) (PI^BB, Stulp & Sigaud 2012);
+    # "pi2": eqs. (15)–(20), per-step credit shared by the joints, the method's exploration.
+    learner: str = "pibb"
+    adapt: float = 0.05  # covariance adaptation rate (PI²-CMA); 0: the exploration keeps its shape
+    cov_floor: float = 1e-6  # smallest eigenvalue of the adapted covariance, × σ₀²
+    cov_cap: float = 10.0  # largest eigenvalue of the adapted covariance, × σ₀²
+    best: bool = True  # the answer is the lowest-cost noiseless policy seen (else the last)
+    race: int = 10  # ALTS: updates each basis runs before the better is kept; 0: the refit decides
 
     def __post_init__(self):
         for f in fields(self):
@@ -40,6 +49,10 @@ class Config:
             if v is None:
                 continue
             object.__setattr__(self, f.name, _value(f, v))
+        for name, choices in _CHOICES.items():
+            v = getattr(self, name)
+            if v not in choices:
+                raise ConfigError(f"option {name} must be one of {', '.join(choices)}, got {v!r}")
         for name, (lo, hi) in _RANGES.items():
             v = getattr(self, name)
             if v is None:
@@ -58,11 +71,12 @@ class Config:
             )
 
     @classmethod
-    def from_options(cls, **options) -> "Config":
-        """A config from keyword options; an unknown name is an error that suggests the closest."""
+    def from_options(cls, profile: str | None = None, **options) -> "Config":
+        """A config from keyword options over a named profile (`PROFILES`; None: the defaults);
+        an unknown name is an error that suggests the closest."""
         for key in options:
             _field(key)
-        return cls(**options)
+        return cls(**(profile_options(profile) | options))
 
     @staticmethod
     def parse(name: str, text: str) -> object:
@@ -75,6 +89,8 @@ class Config:
         kind, text = _kind(f), text.strip()
         if text.lower() in ("none", "default") and _optional(f):
             return None
+        if kind is str:
+            return text
         if kind is bool:
             if text.lower() in ("1", "true", "yes", "on"):
                 return True
@@ -89,12 +105,46 @@ class Config:
     @staticmethod
     def canonical(name: str, value: object) -> object:
         """One form per setting (5 and 5.0 of a float option are one setting): for run keys."""
-        if value is None or isinstance(value, bool) or _kind(_field(name)) is not float:
+        if value is None or isinstance(value, bool | str) or _kind(_field(name)) is not float:
             return value
         return float(value)
 
     def to_dict(self) -> dict:
         return asdict(self)
+
+
+#: Named sets of options. "paper": the protocol of the paper as this project first built it
+#: (eqs. 15–20 with the method's exploration, fixed covariance annealed geometrically to 1 %, the
+#: last policy as the answer, a basis kept when its refit is not worse): bit for bit the plans
+#: of that protocol (tests/test_unchanged.py).
+PROFILES: dict[str, dict[str, object]] = {
+    "default": {},
+    "paper": {
+        "learner": "pi2",
+        "adapt": 0.0,
+        "noise": 10.0,
+        "anneal": 0.01,
+        "patience": 3,
+        "best": False,
+        "race": 0,
+    },
+}
+
+#: The value each option added after the paper protocol takes there: a run key leaves such an
+#: option out at this value, so runs.jsonl records of that protocol keep their keys.
+LEGACY = {"learner": "pi2", "adapt": 0.0, "cov_floor": 1e-6, "cov_cap": 10.0, "best": False,
+          "race": 0}  # fmt: skip
+
+_CHOICES = {"learner": ("pibb", "pi2")}
+
+
+def profile_options(profile: str | None) -> dict[str, object]:
+    """The options of a named profile; an unknown name is an error that lists the known."""
+    if profile is None:
+        return {}
+    if profile not in PROFILES:
+        raise ConfigError(f"unknown profile {profile!r}; known: {', '.join(PROFILES)}")
+    return dict(PROFILES[profile])
 
 
 # The range of every numeric option: ((low, low excluded), high). The lows are what the method
@@ -120,12 +170,20 @@ _RANGES: dict[str, tuple[tuple[float, bool], float]] = {
     "rho": ((0.4762, False), 1),
     "tau": ((0, True), 1e4),
     "tau_x": ((0, True), 1e4),
+    "adapt": ((0, False), 1),
+    "cov_floor": ((0, True), 1),
+    "cov_cap": ((1, False), 1e6),
+    "race": ((0, False), 100_000),
 }
 
 
 def _value(f: Field, v: object) -> object:
     """An option's value as a plain bool, int or float (numpy scalars accepted), or an error."""
     kind = _kind(f)
+    if kind is str:
+        if not isinstance(v, str):
+            raise ConfigError(f"option {f.name} must be text, got {v!r}")
+        return v
     if kind is bool:
         if not isinstance(v, bool | np.bool_):
             raise ConfigError(f"option {f.name} must be true or false, got {v!r}")
@@ -152,9 +210,9 @@ def _field(name: str) -> Field:
 
 
 def _kind(f: Field) -> type:
-    """int, bool or float: the type of an option's value (annotations are strings or types)."""
+    """int, bool, str or float: the type of an option's value (annotations are strings or types)."""
     text = f.type if isinstance(f.type, str) else getattr(f.type, "__name__", str(f.type))
-    return int if text == "int" else bool if text == "bool" else float
+    return {"int": int, "bool": bool, "str": str}.get(text, float)
 
 
 def _optional(f: Field) -> bool:

@@ -88,12 +88,39 @@ def step_sums(
     n, n_via = phi.shape[-1], len(targets.via_index)
     out = np.einsum("kdt,kdt,dt->kt", phi, phi, 0.5 * gain * gain)  # ½ f², one pass
     out += (0.5 * weights.acceleration) * np.einsum("kdt,kdt->kt", qdd, qdd)
-    aim = np.zeros(state.shape[1:])  # what each state column is compared with
-    aim[:, :n_via], aim[:, n_via] = targets.via_q.T, targets.goal
-    r = state - aim
+    r = state - _aim(state, targets)
     per = np.einsum("kdm,kdm->km", r, r)  # (K, V+2): each via, then the two terminal terms
     for j, m in enumerate(targets.via_index):  # one via per state: no `+=` lost to duplicates
         out[:, m - 1] += weights.via * per[:, j]
     out[:, n - 1] += weights.terminal * (per[:, n_via] + per[:, n_via + 1])
     out += basis_step
     return out
+
+
+def joint_sums(
+    phi: np.ndarray,
+    gain: np.ndarray,
+    qdd: np.ndarray,
+    state: np.ndarray,
+    basis_joint: np.ndarray,
+    targets: Targets,
+    weights: CostWeights = CostWeights(),
+) -> np.ndarray:
+    """Eq. (31) of each rollout per joint, (K, D), from what `step_sums` reads (the joints
+    separate: the dynamics and every term are per joint); basis_joint: its basis term (D,)."""
+    n_via = len(targets.via_index)
+    out = np.einsum("kdt,kdt,dt->kd", phi, phi, 0.5 * gain * gain)
+    out += (0.5 * weights.acceleration) * np.einsum("kdt,kdt->kd", qdd, qdd)
+    r = state - _aim(state, targets)
+    r2 = r * r
+    out += weights.via * r2[:, :, :n_via].sum(axis=-1)
+    out += weights.terminal * (r2[:, :, n_via] + r2[:, :, n_via + 1])
+    return out + basis_joint
+
+
+def _aim(state: np.ndarray, targets: Targets) -> np.ndarray:
+    """What each state column (each via, then q_N and q̇_N) is compared with, (D, V+2)."""
+    n_via = len(targets.via_index)
+    aim = np.zeros(state.shape[1:])
+    aim[:, :n_via], aim[:, n_via] = targets.via_q.T, targets.goal
+    return aim

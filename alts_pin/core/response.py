@@ -34,6 +34,7 @@ class Response:
     per_explore: np.ndarray  # X per unit exploration parameter, (D, n, M)
     rms: np.ndarray  # forcing RMS per unit σ of ε, (D,): `pi2.unit_rms`
     basis_step: np.ndarray  # eq. (31)'s basis term per step, summed over joints, (N,)
+    basis_joint: np.ndarray  # eq. (31)'s basis term per joint, summed over steps, (D,)
 
     @classmethod
     def of(cls, dmp: DMP, space, problem, window: np.ndarray) -> "Response":
@@ -47,10 +48,11 @@ class Response:
             per_explore = per_w
         else:
             per_explore = _unit_columns(dmp, problem, space.explore_t.transpose(0, 2, 1))
-        basis_step = (problem.weights.basis * space.rows_sq[:, :n]).sum(axis=0)
+        basis_term = problem.weights.basis * space.rows_sq[:, :n]
+        basis_step, basis_joint = basis_term.sum(axis=0), basis_term.sum(axis=1)
         rms = pi2.unit_rms(space.gain2, problem.scale, window)
         per_unit = dmp.forcing(np.ones_like(dmp.h), problem.scale)
-        return cls(problem, per_unit, free, per_w, per_explore, rms, basis_step)
+        return cls(problem, per_unit, free, per_w, per_explore, rms, basis_step, basis_joint)
 
     def policy(self, space, w: np.ndarray) -> tuple[np.ndarray, np.ndarray, float]:
         """The noiseless policy w: its φ = G·w (D, N+1), its columns X (D, M), its eq. (31)."""
@@ -63,6 +65,20 @@ class Response:
         (K, D, n), the policy's columns being x (D, M)."""
         xs = x[:, None, :] + eps.transpose(1, 0, 2) @ self.per_explore  # (D, K, M)
         return self.steps(phi, xs.transpose(1, 0, 2))
+
+    def joints(self, phi: np.ndarray, x: np.ndarray, eps: np.ndarray) -> np.ndarray:
+        """Eq. (31) per joint (K, D) of the rollouts of `noisy`: the per-joint credit's costs."""
+        n, p = self.basis_step.shape[0], self.problem
+        xs = (x[:, None, :] + eps.transpose(1, 0, 2) @ self.per_explore).transpose(1, 0, 2)
+        return cost_mod.joint_sums(
+            phi[:, :, :n],
+            self.forcing[:, :n],
+            xs[:, :, :n],
+            xs[:, :, n:],
+            self.basis_joint,
+            p.targets,
+            p.weights,
+        )
 
     def steps(self, phi: np.ndarray, x: np.ndarray) -> np.ndarray:
         """Eq. (31) per step, summed over joints, (K, N), of φ (K, D, N+1) and X (K, D, M)."""

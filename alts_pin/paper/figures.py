@@ -25,7 +25,14 @@ from .runs import RUNS_FILE, load_runs
 from .sweep import run_one
 from .tables import Summary, summarize
 
-__all__ = ["cost_vs_basis", "cost_vs_via", "learning_curves", "write_figures"]
+__all__ = [
+    "cost_vs_basis",
+    "cost_vs_via",
+    "learning_curves",
+    "optimizer_gap_curves",
+    "optimizer_gap_figure",
+    "write_figures",
+]
 
 
 def _learns_basis(method: str) -> bool:
@@ -275,5 +282,71 @@ def learning_curves(
     axes[0].set_ylabel("cost, eq. (31)")
     if rows > 1:
         axes[cols].set_ylabel("cost, eq. (31)")
+    fig.suptitle(title, fontsize=10)
+    return finish(fig, path)
+
+
+#: Γ of the optimizer-gap figure on a Γ sweep: where the uniform optimum passes both vias and
+#: the paper's PI²-DP did not (docs/reproduction.md §6).
+GAP_BASIS = 5
+
+
+def optimizer_gap_figure(grids: Sequence[Grid], records: dict[str, dict], out: Path) -> Path:
+    """optimizer_gap.png: each learning method's gap to J* against rollouts, one line per
+    profile, at the representatives' via case (Γ = GAP_BASIS on a Γ sweep)."""
+    g0 = grids[0]
+    via = g0.representatives()[0].via
+    gam = GAP_BASIS if len(g0.basis_counts) > 1 and GAP_BASIS in g0.basis_counts else None
+    gam = gam or g0.representatives()[0].basis
+    series: dict[str, dict[str, list[tuple[list, list]]]] = {}
+    for g in grids:
+        for r in g.runs():
+            rec = records.get(r.key)
+            if r.via != via or r.basis != gam or rec is None or METHODS[r.method].solver != "pi2":
+                continue
+            opt = (rec.get("optimality") or {}).get("optimum")
+            if opt:
+                gaps = [c / opt - 1.0 for c in rec["curve"]["cost"]]
+                series.setdefault(r.method, {}).setdefault(g.profile, []).append(
+                    (rec["curve"]["rollouts"], gaps)
+                )
+    label = " & ".join(f"{t:.2f}" for t in via)
+    title = f"{g0.robot} {g0.task}: optimizer gap during learning, via at {label} s, Γ = {gam}"
+    return optimizer_gap_curves(series, out / "optimizer_gap.png", title=title)
+
+
+def optimizer_gap_curves(
+    series: Mapping[str, Mapping[str, list[tuple[list, list]]]],
+    path: str | os.PathLike | None = None,
+    title: str = "optimizer gap during learning",
+):
+    """Cost / J* − 1 against rollouts: a panel per method, per profile the mean over seeds
+    (line) and their range (band). series: method → profile → [(rollouts, gaps)] per seed;
+    J* is that of the run's final basis (for ALTS, of the basis it ended on)."""
+    methods = list(series)
+    cols = min(len(methods), 2) or 1
+    rows = int(np.ceil(len(methods) / cols)) or 1
+    fig = new_figure(5.2 * cols, 3.4 * rows)
+    axes = np.atleast_1d(fig.subplots(rows, cols, sharey=True, squeeze=False)).ravel()
+    styles = ("-", "--", ":")
+    for ax, m in zip(axes, methods, strict=False):
+        for k, (profile, runs) in enumerate(series[m].items()):
+            x = np.linspace(0, min(r[0][-1] for r in runs), 200)[1:]
+            y = np.array([np.interp(x, r[0], r[1]) for r in runs])
+            y = np.maximum(y, 1e-4)  # the log axis: an exact optimum is drawn at its floor
+            ax.fill_between(x, y.min(axis=0), y.max(axis=0), color=method_color(m),
+                            alpha=0.15 if k else 0.3, lw=0)  # fmt: skip
+            ax.plot(x, y.mean(axis=0), color=method_color(m), ls=styles[k % 3], lw=1.5,
+                    label=f"{profile}: mean of {len(runs)} seeds")  # fmt: skip
+        ax.set_yscale("log")
+        ax.set_title(method_label(m), fontsize=10)
+        ax.set_xlabel("rollouts")
+        ax.grid(True, which="both", alpha=0.3)
+        ax.legend(fontsize=7)
+    for ax in axes[len(methods) :]:
+        ax.set_visible(False)
+    axes[0].set_ylabel("cost / J* − 1")
+    if rows > 1:
+        axes[cols].set_ylabel("cost / J* − 1")
     fig.suptitle(title, fontsize=10)
     return finish(fig, path)

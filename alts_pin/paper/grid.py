@@ -13,7 +13,7 @@ import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 
-from ..core.config import Config
+from ..core.config import LEGACY, PROFILES, Config, profile_options
 from ..errors import AltsPinError
 from ..planner import METHODS
 from .presets import PAPER_ROBOTS, preset_task
@@ -61,6 +61,11 @@ class Run:
     basis: int  # Γ, kernels per joint
     options: tuple[tuple[str, object], ...] = ()  # every other Config option, sorted by name
 
+    @property
+    def config_options(self) -> dict:
+        """The options to plan with: the key's, and the `LEGACY` value of each it leaves out."""
+        return LEGACY | dict(self.options)
+
     def settings(self) -> dict:
         return {
             "robot": self.robot,
@@ -103,6 +108,7 @@ class Grid:
     basis_counts: tuple[int, ...]
     options: tuple[tuple[str, object], ...] = ()
     quick: bool = False
+    profile: str = "default"  # the named set of options (`core.config.PROFILES`) it runs
 
     def runs(self) -> list[Run]:
         """All runs, methods innermost so that a partial sweep covers every method."""
@@ -120,7 +126,7 @@ class Grid:
 
     @property
     def config(self) -> Config:
-        return Config.from_options(**dict(self.options))
+        return Config.from_options(**(LEGACY | dict(self.options)))
 
     def representatives(self) -> list[Run]:
         """The runs whose full results the trajectory and basis figures draw: one per method.
@@ -177,8 +183,14 @@ def make_grid(
     basis_counts: Sequence[int] | None = None,
     options: dict | None = None,
     quick: bool = False,
+    profile: str = "default",
 ) -> Grid:
-    """The grid of a reproduction; None means the paper's setting (or the quick one)."""
+    """The grid of a reproduction; None means the paper's setting (or the quick one).
+
+    `profile` names the options the runs start from (`options` override them); a profile other
+    than "default" runs the learning methods only unless `methods` names others (the exact
+    methods explore nothing, so every profile would repeat the same plans).
+    """
     robot = robot.lower()
     if robot not in PAPER_ROBOTS:
         raise SweepError(
@@ -188,8 +200,12 @@ def make_grid(
         raise SweepError(f"task must be one of {', '.join(TASKS)}, got {task!r}")
     if task == "two-via" and robot == "ur5":
         raise SweepError("the paper has no two-via task for ur5: use --task one-via")
+    if profile not in PROFILES:
+        raise SweepError(f"unknown profile {profile!r}; known: {', '.join(PROFILES)}")
+    if methods is None and profile != "default":
+        methods = [m for m in METHODS if METHODS[m].solver == "pi2"]
     methods = _methods(methods)
-    options = dict(options or {})
+    options = profile_options(profile) | dict(options or {})
     if "basis" in options:
         raise SweepError("give the number of kernels with basis_counts (--basis-counts)")
     if quick and "updates" not in options:
@@ -209,11 +225,17 @@ def make_grid(
     for case in cases:  # a bad time fails here with the task's own message
         preset_task(robot, task, case)
     # every option in the key, defaults included: after a change of a default, runs.jsonl's old
-    # lines no longer match and are recomputed instead of silently reused
+    # lines no longer match and are recomputed instead of silently reused; an option added since
+    # the paper's protocol is left out at its `LEGACY` value, so that protocol's records keep
+    # their keys (its plans are bitwise the same: tests/test_unchanged.py)
     opts = tuple(
-        sorted((k, Config.canonical(k, v)) for k, v in config.to_dict().items() if k != "basis")
+        sorted(
+            (k, Config.canonical(k, v))
+            for k, v in config.to_dict().items()
+            if k != "basis" and not (k in LEGACY and v == LEGACY[k])
+        )
     )
-    return Grid(robot, task, cases, tuple(range(seeds)), methods, counts, opts, quick)
+    return Grid(robot, task, cases, tuple(range(seeds)), methods, counts, opts, quick, profile)
 
 
 def _methods(methods: Sequence[str] | None) -> tuple[str, ...]:

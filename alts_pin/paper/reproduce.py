@@ -12,7 +12,7 @@ import fcntl
 import json
 import os
 import time
-from collections.abc import Iterator
+from collections.abc import Iterator, Sequence
 from pathlib import Path
 
 from ..files import write_text
@@ -25,18 +25,25 @@ __all__ = ["reproduce"]
 
 
 def reproduce(
-    grid: Grid,
+    grid: Grid | Sequence[Grid],
     out: str | os.PathLike,
     jobs: int = -1,
     quiet: bool = False,
     scheduler: str | None = None,
     figures: bool = True,
     log=print,
-) -> tuple[SweepStats, Summary, list[Path]]:
-    """Sweep (resuming), then tables and figures from runs.jsonl, then timing.json."""
+) -> tuple[SweepStats, Summary | list[Summary], list[Path]]:
+    """Sweep (resuming), then tables and figures from runs.jsonl, then timing.json.
+
+    `grid` may be several grids of one robot and task, one per profile (`Grid.profile`), that
+    share the folder: each is swept, table.md shows each and compares them, the figures draw
+    the first and the optimizer gap of all. The summaries come back as a list then.
+    """
     out = Path(out)
+    grids = [grid] if isinstance(grid, Grid) else list(grid)
     with _one_writer(out):
-        return _reproduce(grid, out, jobs, quiet, scheduler, figures, log)
+        stats, summaries, figs = _reproduce(grids, out, jobs, quiet, scheduler, figures, log)
+    return stats, summaries[0] if isinstance(grid, Grid) else summaries, figs
 
 
 @contextlib.contextmanager
@@ -64,17 +71,24 @@ def _one_writer(out: Path) -> Iterator[None]:
             fcntl.flock(fh, fcntl.LOCK_UN)
 
 
-def _reproduce(grid, out, jobs, quiet, scheduler, figures, log):
+def _reproduce(grids, out, jobs, quiet, scheduler, figures, log):
     t0 = time.perf_counter()
-    stats = sweep(grid, out, jobs, quiet, scheduler, log)
+    swept = [sweep(g, out, jobs, quiet, scheduler, log) for g in grids]
+    stats = SweepStats(
+        *(sum(getattr(s, k) for s in swept) for k in ("total", "done_before", "computed")),
+        sum(s.elapsed_s for s in swept),
+        swept[-1].records,
+    )
     records = load_runs(out / RUNS_FILE)  # the tables come from the file, nothing else
-    summary = write_tables(grid, out, records)
+    summaries = write_tables(grids, out, records)
     figs = []
     if figures:
-        from .figures import write_figures  # matplotlib only here, never in a worker
+        from .figures import optimizer_gap_figure, write_figures  # matplotlib: never in a worker
 
-        figs = write_figures(grid, out, summary, records)
-    in_grid = [records[r.key] for r in grid.runs() if r.key in records]
+        figs = write_figures(grids[0], out, summaries[0], records)
+        figs.append(optimizer_gap_figure(grids, records, out))
+    keys = {r.key for g in grids for r in g.runs()}
+    in_grid = [records[k] for k in sorted(keys) if k in records]
     timing = {
         "runs": len(in_grid),
         "computed_now": stats.computed,
@@ -85,4 +99,4 @@ def _reproduce(grid, out, jobs, quiet, scheduler, figures, log):
         "cpus": os.cpu_count(),
     }
     write_text(out / "timing.json", json.dumps(timing, indent=1) + "\n")
-    return stats, summary, figs
+    return stats, summaries, figs

@@ -37,7 +37,7 @@ def trajectory_cost(terms: dict) -> float:
 def run_one(run: Run, keep: bool = False) -> tuple[dict, dict | None]:
     """Plan one run: its runs.jsonl record and, with `keep`, the full result as a dict."""
     task = preset_task(run.robot, run.task, run.via)
-    res = plan(task, run.method, seed=run.seed, basis=run.basis, **dict(run.options))
+    res = plan(task, run.method, seed=run.seed, basis=run.basis, **run.config_options)
     events = {"kept": 0, "reverted": 0}
     marks = []
     for h in res.history:

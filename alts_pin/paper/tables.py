@@ -8,7 +8,7 @@ uninterrupted one, whatever the number of jobs.
 from __future__ import annotations
 
 import os
-from collections.abc import Iterable
+from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -151,13 +151,19 @@ def table_markdown(s: Summary) -> str:
     cfg = g.config
     n_seeds = len(g.seeds)
     gammas = ", ".join(str(x) for x in g.basis_counts)
+    answer = "best noiseless policy seen" if cfg.best else "final (noiseless) policy"
     lines = [
-        f"# {g.robot}, {g.task}: final cost of eq. (31) when the algorithm stops",
+        f"# {g.robot}, {g.task}, profile {g.profile}: final cost of eq. (31) when the algorithm "
+        "stops",
         "",
-        f"Mean ± standard deviation over {n_seeds} seeds (0…{n_seeds - 1}) of each run's final "
-        f"(noiseless) policy; {cfg.updates} updates × {cfg.rollouts} rollouts; Γ = {gammas} "
+        f"Mean ± standard deviation over {n_seeds} seeds (0…{n_seeds - 1}) of each run's "
+        f"{answer}; {cfg.updates} updates × {cfg.rollouts} rollouts; Γ = {gammas} "
         f"kernels per joint. {'QUICK grid (reduced). ' if g.quick else ''}"
         f"Computed from runs.jsonl ({len(g.runs()) - s.missing} of {len(g.runs())} runs).",
+        "",
+        f"Profile {g.profile}: learner {cfg.learner}, exploration {cfg.noise:g} (RMS forcing) "
+        f"× {cfg.anneal:g} at the end, covariance adaptation {cfg.adapt:g}, basis race "
+        f"{cfg.race} updates, stall patience {cfg.patience} (docs/algorithm.md §12).",
         "",
     ]
     lines += _final_cost_section(s)
@@ -368,16 +374,53 @@ def table_csv(s: Summary) -> str:
 
 
 def write_tables(
-    grid: Grid, out: str | os.PathLike, records: dict[str, dict] | None = None
-) -> Summary:
-    """table.md and table.csv from `out`/runs.jsonl (or the records given)."""
+    grid: Grid | Sequence[Grid], out: str | os.PathLike, records: dict[str, dict] | None = None
+) -> Summary | list[Summary]:
+    """table.md and table.csv from `out`/runs.jsonl (or the records given).
+
+    Several grids (one per profile): table.md holds each one's tables, then their comparison;
+    table.csv is the first one's, table-PROFILE.csv each other's. Returns their summaries.
+    """
     out = Path(out)
     if records is None:
         records = load_runs(out / RUNS_FILE)
-    s = summarize(grid, records)
-    write_text(out / "table.md", table_markdown(s))
-    write_text(out / "table.csv", table_csv(s))
-    return s
+    grids = [grid] if isinstance(grid, Grid) else list(grid)
+    summaries = [summarize(g, records) for g in grids]
+    text = "\n".join(table_markdown(s) for s in summaries)
+    if len(summaries) > 1:
+        text += "\n" + "\n".join(_profiles_section(summaries)) + "\n"
+    write_text(out / "table.md", text)
+    for k, s in enumerate(summaries):
+        name = "table.csv" if k == 0 else f"table-{s.grid.profile}.csv"
+        write_text(out / name, table_csv(s))
+    return summaries[0] if isinstance(grid, Grid) else summaries
+
+
+def _profiles_section(summaries: list[Summary]) -> list[str]:
+    """Each learning method under each profile: mean cost, optimizer gap, vias passed."""
+    names = [s.grid.profile for s in summaries]
+    lines = [
+        "",
+        f"# The profiles side by side: {', '.join(names)}",
+        "",
+        "Per method and profile, the Mean row over every run: mean final cost, mean optimizer "
+        "gap (cost / J* of the run's final basis − 1) and seeds passing every via. The first "
+        "profile's cost is the reference of the ratio.",
+        "",
+    ]
+    header = ["method"] + [f"{what}, {n}" for what in ("cost", "gap", "passed") for n in names]
+    header.insert(1 + len(names), f"cost ratio {names[0]} / {names[1]}")
+    body = []
+    for m in summaries[0].grid.methods:
+        cells = [s.mean.get(m) for s in summaries]
+        if any(c is None for c in cells):
+            continue
+        row = [_label(m)] + [f"{c.cost_mean:.3e}" for c in cells]
+        row.append(f"{cells[0].cost_mean / cells[1].cost_mean:.3f}")
+        row += ["—" if c.optimizer_gap is None else f"{c.optimizer_gap:.3f}" for c in cells]
+        row += [f"{c.passed}/{c.n}" for c in cells]
+        body.append(row)
+    return lines + _md_table(header, body)
 
 
 def headline(summary: Summary) -> Iterable[str]:

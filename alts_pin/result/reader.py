@@ -214,6 +214,9 @@ class Reader:
             limits=self.limits(d.get("limits")),
             ok=self.typed(d.get("ok"), bool, "ok", optional=True),
             urdf_sha256=self.typed(d.get("urdf_sha256"), str, "urdf_sha256", optional=True),
+            best_update=None
+            if d.get("best_update") is None
+            else self.int_(d["best_update"], "best_update"),
             **optional,
         )
 

@@ -67,6 +67,8 @@ class Result:
     limits: Limits | None = None  # the limit check; None in files written before it
     ok: bool | None = None  # limits held and every via passed (see `planner.plan`); None: unknown
     urdf_sha256: str | None = None  # of the robot's URDF text when planned: `show` compares it
+    best_update: int | None = None  # the update whose policy is the answer (option `best`);
+    # None: the last policy is the answer
 
     def to_dict(self) -> dict:
         """The JSON layout: plain lists, numbers and strings, keys in field order."""

@@ -3,7 +3,7 @@ import dataclasses
 import numpy as np
 import pytest
 
-from alts_pin.core import alts, cost
+from alts_pin.core import alts, cost, learner, pi2
 from alts_pin.core.basis import Basis, uniform_width
 from alts_pin.core.config import Config
 from alts_pin.core.cost import Targets
@@ -30,7 +30,7 @@ def _setup(n_kernels=8):
 
 def _learn(method_learning="none", seed=0, **opts):
     dmp, problem, basis, w = _setup()
-    cfg = Config.from_options(**{"updates": 60, **opts})
+    cfg = Config.from_options("paper", **{"updates": 60, **opts})  # Algorithm 1 as the paper
     return alts.learn(
         dmp, problem, basis, w, cfg, np.random.default_rng(seed), True, method_learning
     )
@@ -133,7 +133,7 @@ def test_reused_rollouts_are_repriced_exactly_on_a_new_basis():
     new_basis = Basis(basis.centers * 0.9, basis.widths * 0.7)
     new = alts.Space.of(dmp, new_basis, True)
     phi = alts.policy_phi(old, w) + np.random.default_rng(0).normal(0, 5, (4, 3, 501))
-    pool = alts._Pool(phi, alts.evaluate(dmp, old, problem, phi).step)
+    pool = learner.Pool(phi, alts.evaluate(dmp, old, problem, phi).step)
     moved = pool.rebased(old, new, problem.weights)
     fresh = alts.evaluate(dmp, new, problem, phi)
     np.testing.assert_allclose(moved.step, fresh.step, rtol=1e-12)
@@ -154,9 +154,13 @@ def test_the_linear_response_prices_rollouts_as_a_full_rollout_does(dual):
     np.testing.assert_allclose(gw, alts.policy_phi(space, w)[0], rtol=1e-13, atol=1e-12)
     assert J == pytest.approx(float(ref.total[0]), rel=1e-12)
     eps = np.random.default_rng(1).normal(0, 30, (4, 3, space.n_explore))
-    phi = gw[None] + alts.pi2.perturbation(space.rows, eps, space.dominant, space.coef)
+    phi = gw[None] + pi2.perturbation(space.rows, eps, space.dominant, space.coef)
     full = alts.evaluate(dmp, space, problem, phi)
     np.testing.assert_allclose(resp.noisy(phi, x, eps), full.step, rtol=1e-9, atol=1e-9)
+    # per joint (the episodic learner's credit): each joint's own terms, summed over steps
+    terms = cost.step_costs(full.q, full.qd, full.qdd, full.f, space.rows_sq, problem.targets)
+    per_joint = sum(v.sum(axis=-1) for v in terms.values())
+    np.testing.assert_allclose(resp.joints(phi, x, eps), per_joint, rtol=1e-9, atol=1e-9)
 
 
 def test_basis_learning_sees_at_most_the_documented_number_of_points(monkeypatch):

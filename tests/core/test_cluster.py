@@ -13,7 +13,7 @@ ROBOTS = ("scara", "planar10", "ur5")
 
 @pytest.fixture(scope="module")
 def basis_steps():
-    """(robot, z (J, n, 2), Γ, seeds) of every basis step of the `alts` plans (via 1.5 s)."""
+    """(robot, z (J, n, 2), Γ, seeds) of every basis step of the paper's `alts` plans, via 1.5 s."""
     from alts_pin import paper_task, plan
 
     seen = []
@@ -26,7 +26,7 @@ def basis_steps():
 
         with pytest.MonkeyPatch.context() as mp:
             mp.setattr(cluster, "kmeans", spy)
-            plan(paper_task(robot, via=1.5), "alts", seed=0)
+            plan(paper_task(robot, via=1.5), "alts", seed=0, profile="paper")  # 10 steps each
     assert {r for r, *_ in seen} == set(ROBOTS)
     return seen
 

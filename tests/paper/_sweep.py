@@ -7,24 +7,38 @@ from alts_pin.planner import METHODS
 
 ROOT = Path(__file__).resolve().parents[2]
 
-# A small grid: 2 via times × 4 seeds × every method (6: 48 runs) of 40 updates (~3 s in one
-# process; the exact methods take milliseconds).
+# A small grid: 2 via times × 4 seeds × every method (6: 48 runs) of 40 updates, and the same for
+# the paper profile's learning methods (4: 32 runs) (~5 s in one process; the exact methods take
+# milliseconds).
 VIA = "1.3,1.7"
 SEEDS = 4
 UPDATES = 40
-RUNS = 2 * SEEDS * len(METHODS)
+LEARNING = [m for m in METHODS if METHODS[m].solver == "pi2"]
+RUNS_DEFAULT = 2 * SEEDS * len(METHODS)
+RUNS = RUNS_DEFAULT + 2 * SEEDS * len(LEARNING)
 CLI_ARGS = [
     "reproduce", "--robot", "scara", "--via-times", VIA, "--seeds", str(SEEDS),
     "--updates", str(UPDATES), "--quiet", "--no-figures",
 ]  # fmt: skip
 
 
-def small_grid() -> Grid:
-    return make_grid("scara", via_times=parse_times(VIA), seeds=SEEDS, options={"updates": UPDATES})
+def small_grid(profile: str = "default") -> Grid:
+    return make_grid(
+        "scara",
+        via_times=parse_times(VIA),
+        seeds=SEEDS,
+        options={"updates": UPDATES},
+        profile=profile,
+    )
 
 
-def tables(out: Path) -> tuple[bytes, bytes]:
-    return (out / "table.md").read_bytes(), (out / "table.csv").read_bytes()
+def small_grids() -> list[Grid]:
+    """The two profiles' grids, as `reproduce` runs them by default."""
+    return [small_grid(), small_grid("paper")]
+
+
+def tables(out: Path) -> tuple[bytes, ...]:
+    return tuple((out / n).read_bytes() for n in ("table.md", "table.csv", "table-paper.csv"))
 
 
 def quiet(*args) -> None:

@@ -59,7 +59,8 @@ def test_reproduce_writes_every_figure(tmp_path, not_blank):
     _, _, figs = reproduce(grid, tmp_path, jobs=1, quiet=True, log=lambda *a: None)
     names = {p.name for p in figs}
     assert names == {
-        "cost_vs_via.png", "learning_curves.png", "trajectories.png", "bases.png", "arm.png"
+        "cost_vs_via.png", "learning_curves.png", "trajectories.png", "bases.png", "arm.png",
+        "optimizer_gap.png",
     }  # fmt: skip
     for p in figs:
         not_blank(p)

@@ -31,9 +31,19 @@ def test_grid_checks_its_settings():
     assert len(quick.runs()) == 3 * 3 * len(METHODS) and dict(quick.options)["updates"] == 400
     # the key holds every option, defaults included, and 10 and 10.0 are one setting
     plain = make_grid("scara", seeds=1).runs()[0]
-    assert make_grid("scara", seeds=1, options={"noise": 10}).runs()[0].key == plain.key
-    assert json.loads(plain.key)["options"]["noise"] == 10.0
+    assert make_grid("scara", seeds=1, options={"noise": 15}).runs()[0].key == plain.key
+    assert json.loads(plain.key)["options"]["noise"] == 15.0
     assert make_grid("scara", seeds=1, options={"noise": 5}).runs()[0].key != plain.key
+    # the paper profile: the options added since its protocol are left out at their legacy values
+    # (its records keep their keys); the exact methods are not repeated there
+    paper = make_grid("scara", seeds=1, profile="paper")
+    assert paper.methods == ("lwr-pi2", "ilwr-pi2", "ilwr-pi2-restart", "alts")
+    keyed = json.loads(paper.runs()[0].key)["options"]
+    assert "learner" not in keyed and "race" not in keyed and keyed["anneal"] == 0.01
+    assert paper.runs()[0].config_options["learner"] == "pi2" and paper.config.learner == "pi2"
+    assert json.loads(plain.key)["options"]["learner"] == "pibb"
+    with pytest.raises(SweepError, match="unknown profile"):
+        make_grid("scara", profile="nope")
     gam = make_grid("scara", task="two-via", seeds=2, basis_counts=[10, 4])
     assert gam.cases == ((1.15, 1.6),) and gam.basis_counts == (4, 10)
     assert {r.basis for r in gam.runs()} == {4, 10} and len(gam.runs()) == 2 * 2 * len(METHODS)

@@ -2,7 +2,7 @@
 
 import json
 
-from _sweep import RUNS, quiet, small_grid, tables
+from _sweep import RUNS, quiet, small_grids, tables
 
 from alts_pin.paper.reproduce import reproduce
 from alts_pin.paper.runs import RUNS_FILE, load_runs, repair
@@ -53,7 +53,7 @@ def test_a_truncated_runs_file_resumes_to_the_same_table(reference_dir, tmp_path
     assert len(lines) == RUNS
     # 11 whole lines and half of the 12th: a kill in the middle of a write
     (tmp_path / RUNS_FILE).write_text("".join(lines[:11]) + lines[11][: len(lines[11]) // 2])
-    stats, _, _ = reproduce(small_grid(), tmp_path, jobs=1, quiet=True, figures=False, log=quiet)
+    stats, _, _ = reproduce(small_grids(), tmp_path, jobs=1, quiet=True, figures=False, log=quiet)
     assert (stats.done_before, stats.computed) == (11, RUNS - 11)
     assert tables(tmp_path) == tables(reference_dir)
     kept = (tmp_path / RUNS_FILE).read_text().splitlines()

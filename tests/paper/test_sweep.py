@@ -9,7 +9,7 @@ import time
 from pathlib import Path
 
 import pytest
-from _sweep import CLI_ARGS, ROOT, RUNS, quiet, small_grid, tables
+from _sweep import CLI_ARGS, ROOT, RUNS, quiet, small_grids, tables
 
 from alts_pin.paper.grid import SweepError, make_grid
 from alts_pin.paper.reproduce import reproduce
@@ -19,7 +19,7 @@ from alts_pin.paper.sweep import sweep
 
 def test_the_table_does_not_depend_on_the_number_of_jobs(reference_dir, tmp_path):
     stats, summary, _ = reproduce(
-        small_grid(), tmp_path, jobs=2, quiet=True, figures=False, log=quiet
+        small_grids(), tmp_path, jobs=2, quiet=True, figures=False, log=quiet
     )
     assert stats.computed == RUNS
     assert tables(tmp_path) == tables(reference_dir)
@@ -30,12 +30,14 @@ def test_the_table_does_not_depend_on_the_number_of_jobs(reference_dir, tmp_path
         ra, rb = dict(a[k]), dict(b[k])
         ra.pop("wall_s"), rb.pop("wall_s")
         assert ra == rb
-    assert summary.mean["lwr-pi2"].n == 8
+    assert summary[0].mean["lwr-pi2"].n == summary[1].mean["lwr-pi2"].n == 8
 
 
 def test_a_complete_sweep_computes_nothing_more(reference_dir):
-    stats = sweep(small_grid(), reference_dir, jobs=1, quiet=True, log=quiet)
-    assert (stats.total, stats.done_before, stats.computed) == (RUNS, RUNS, 0)
+    for grid in small_grids():
+        stats = sweep(grid, reference_dir, jobs=1, quiet=True, log=quiet)
+        n = len(grid.runs())
+        assert (stats.total, stats.done_before, stats.computed) == (n, n, 0)
 
 
 def _cli(out: Path, *extra: str) -> subprocess.Popen:
@@ -64,8 +66,8 @@ def test_a_killed_sweep_resumes_with_the_missing_runs_only(reference_dir, tmp_pa
     again = _cli(tmp_path, "--jobs", "1")
     out, err = again.communicate(timeout=120)
     assert again.returncode == 0, err
-    m = re.search(rf"{RUNS} runs, (\d+) already in .*, (\d+) to do", out)
-    assert m and (int(m.group(1)), int(m.group(2))) == (done, RUNS - done), out
+    said = re.findall(r"(\d+) runs, (\d+) already in .*, (\d+) to do", out)  # one per profile
+    assert [sum(int(x[k]) for x in said) for k in range(3)] == [RUNS, done, RUNS - done], out
     assert len(load_runs(runs)) == RUNS
     assert tables(tmp_path) == tables(reference_dir)
 
