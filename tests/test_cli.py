@@ -271,6 +271,9 @@ def test_plan_ilwr_exact_is_its_optimum(tmp_path, capfd):
         (["--set", "anneal=abc"], r"anneal: expected a number"),
         (["--updates", "0"], r"updates must be in \[1, 100000\], got 0"),
         (["--method", "pi2"], r"invalid choice"),
+        (["--profile", "ours"], r"invalid choice"),
+        (["--set", "profile=ours"], r"unknown profile 'ours'; known: default, paper"),
+        (["--set", "learner=cma"], r"learner must be one of pibb, pi2"),
         (["--demo", "/nonexistent.csv"], r"demonstration file .* not found"),
     ],
 )
@@ -278,3 +281,25 @@ def test_bad_planner_options_get_one_line(extra, pattern, capfd):
     code = main(["plan", "--urdf", "scara", *extra])
     err = capfd.readouterr().err
     assert code != 0 and err.count("\n") == 1 and re.search(pattern, err), err
+
+
+def test_the_paper_profile_is_the_papers_protocol_from_the_command_line(tmp_path, capfd):
+    args = ["plan", "--urdf", "scara", "--via", "1.5", "--method", "ilwr-pi2", "--updates", "30"]
+    files = {}
+    for name, extra in (
+        ("flag", ["--profile", "paper"]),
+        ("set", ["--set", "profile=paper"]),
+        ("default", []),
+    ):
+        files[name] = tmp_path / f"{name}.json"
+        assert main([*args, *extra, "--json", str(files[name])]) == 0
+    text = capfd.readouterr().out
+    flag, by_set, ours = (json.loads(files[n].read_text()) for n in ("flag", "set", "default"))
+    assert flag["q"] == by_set["q"] and flag["config"]["learner"] == "pi2"
+    assert flag["config"]["anneal"] == 0.01 and flag["best_update"] is None
+    assert ours["config"]["learner"] == "pibb" and ours["q"] != flag["q"]
+    assert 1 <= ours["best_update"] <= 30
+    best = ours["history"][ours["best_update"] - 1]["cost"]
+    assert best == min(h["cost"] for h in ours["history"])
+    assert ours["cost"]["total"] == pytest.approx(best, rel=1e-9)
+    assert f"the answer is the policy of update {ours['best_update']}" in text
