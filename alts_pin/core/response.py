@@ -63,32 +63,29 @@ class Response:
     def noisy(self, phi: np.ndarray, x: np.ndarray, eps: np.ndarray) -> np.ndarray:
         """Eq. (31) per step (K, N) of rollouts φ (K, D, N+1) = policy + perturbation by ε
         (K, D, n), the policy's columns being x (D, M)."""
-        xs = x[:, None, :] + eps.transpose(1, 0, 2) @ self.per_explore  # (D, K, M)
-        return self.steps(phi, xs.transpose(1, 0, 2))
+        return self.steps(phi, self._perturbed(x, eps))
 
     def joints(self, phi: np.ndarray, x: np.ndarray, eps: np.ndarray) -> np.ndarray:
         """Eq. (31) per joint (K, D) of the rollouts of `noisy`: the per-joint credit's costs."""
-        n, p = self.basis_step.shape[0], self.problem
-        xs = (x[:, None, :] + eps.transpose(1, 0, 2) @ self.per_explore).transpose(1, 0, 2)
-        return cost_mod.joint_sums(
-            phi[:, :, :n],
-            self.forcing[:, :n],
-            xs[:, :, :n],
-            xs[:, :, n:],
-            self.basis_joint,
-            p.targets,
-            p.weights,
-        )
+        return self._priced(cost_mod.joint_sums, phi, self._perturbed(x, eps), self.basis_joint)
 
     def steps(self, phi: np.ndarray, x: np.ndarray) -> np.ndarray:
         """Eq. (31) per step, summed over joints, (K, N), of φ (K, D, N+1) and X (K, D, M)."""
+        return self._priced(cost_mod.step_sums, phi, x, self.basis_step)
+
+    def _perturbed(self, x: np.ndarray, eps: np.ndarray) -> np.ndarray:
+        """The columns (K, D, M) of the policy's (x, (D, M)) rollouts perturbed by ε."""
+        return (x[:, None, :] + eps.transpose(1, 0, 2) @ self.per_explore).transpose(1, 0, 2)
+
+    def _priced(self, how, phi: np.ndarray, x: np.ndarray, basis: np.ndarray) -> np.ndarray:
+        """`how` (cost.step_sums or cost.joint_sums) of φ and the columns X, basis term given."""
         n, p = self.basis_step.shape[0], self.problem
-        return cost_mod.step_sums(
+        return how(
             phi[:, :, :n],
             self.forcing[:, :n],
             x[:, :, :n],
             x[:, :, n:],
-            self.basis_step,
+            basis,
             p.targets,
             p.weights,
         )

@@ -272,18 +272,7 @@ def learning_curves(
                            label=f"{what} {kind} ({len(pts)})")  # fmt: skip
         for lm, level in (levels or {}).items():
             ax.axhline(level, color=method_color(lm), ls="--", lw=1.0, label=method_label(lm))
-        ax.set_yscale("log")
-        ax.set_title(method_label(m), fontsize=10)
-        ax.set_xlabel("rollouts")
-        ax.grid(True, which="both", alpha=0.3)
-        ax.legend(fontsize=7)
-    for ax in axes[len(methods) :]:
-        ax.set_visible(False)
-    axes[0].set_ylabel("cost, eq. (31)")
-    if rows > 1:
-        axes[cols].set_ylabel("cost, eq. (31)")
-    fig.suptitle(title, fontsize=10)
-    return finish(fig, path)
+    return _finish_panels(fig, axes, methods, cols, "cost, eq. (31)", title, path)
 
 
 #: Γ of the optimizer-gap figure on a Γ sweep: where the uniform optimum passes both vias and
@@ -338,6 +327,12 @@ def optimizer_gap_curves(
                             alpha=0.15 if k else 0.3, lw=0)  # fmt: skip
             ax.plot(x, y.mean(axis=0), color=method_color(m), ls=styles[k % 3], lw=1.5,
                     label=f"{profile}: mean of {len(runs)} seeds")  # fmt: skip
+    return _finish_panels(fig, axes, methods, cols, "cost / J* − 1", title, path)
+
+
+def _finish_panels(fig, axes, methods, cols: int, ylabel: str, title: str, path):
+    """One panel per method against rollouts, on a log axis; the unused panels hidden."""
+    for ax, m in zip(axes, methods, strict=False):
         ax.set_yscale("log")
         ax.set_title(method_label(m), fontsize=10)
         ax.set_xlabel("rollouts")
@@ -345,8 +340,7 @@ def optimizer_gap_curves(
         ax.legend(fontsize=7)
     for ax in axes[len(methods) :]:
         ax.set_visible(False)
-    axes[0].set_ylabel("cost / J* − 1")
-    if rows > 1:
-        axes[cols].set_ylabel("cost / J* − 1")
+    for ax in axes[::cols]:  # the first panel of each row
+        ax.set_ylabel(ylabel)
     fig.suptitle(title, fontsize=10)
     return finish(fig, path)
