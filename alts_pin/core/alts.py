@@ -1,10 +1,11 @@
 """Alternate learning in two spaces (Algorithm 1) and basis learning (Algorithm 2).
 
-`learn` runs PI² / PI²-DP in weight space; when the cost stalls `patience` times in a row it
-re-estimates the basis (k-means → EM-GMM → projection on the phase axis), refits w to the best
-trajectory so far, keeps the new basis only if the refit policy is not worse, and goes on.
-With `basis_learning="none"` it is plain PI²; with "restart" the same trigger and refit happen
-with the basis kept (the control that isolates what the new basis brings).
+`learn` runs the learner (core/learner.py) in weight space; when the cost stalls `patience`
+times in a row it re-estimates the basis (k-means → EM-GMM → projection on the phase axis),
+refits w to the best trajectory so far, and keeps the new basis if it wins a race of `race`
+updates against the old one (the paper, race = 0: if the refit policy is not worse), and goes
+on. With `basis_learning="none"` it is plain PI²; with "restart" the same trigger and refit
+happen with the basis kept (the control that isolates what the new basis brings).
 """
 
 from collections.abc import Callable
