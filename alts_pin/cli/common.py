@@ -6,7 +6,7 @@ from __future__ import annotations
 import argparse
 import sys
 
-from ..core.config import PROFILES, Config
+from ..core.config import Config, profile_options
 from ..errors import ConfigError
 from ..paper.tables import percent
 from ..planner import METHODS, Method
@@ -36,13 +36,6 @@ def add_package_dir(parser: argparse.ArgumentParser) -> None:
     )
 
 
-def profile_name(text: str) -> str:
-    """A known profile's name (`core.config.PROFILES`), else a usage error that lists them."""
-    if text not in PROFILES:
-        raise UsageError(f"unknown profile {text!r}; known: {', '.join(PROFILES)}")
-    return text
-
-
 def planner_options(args: argparse.Namespace) -> dict:
     """Config options from the flags and --set KEY=VALUE (typed by `Config.parse`)."""
     options = {k: getattr(args, k) for k in ("updates", "rollouts", "basis", "noise")}
@@ -56,7 +49,8 @@ def planner_options(args: argparse.Namespace) -> dict:
             raise UsageError(f"--set: expected KEY=VALUE, got {item!r}")
         try:
             if key == "profile":  # a named set of options (core.config.PROFILES), not one
-                options[key] = profile_name(text.strip())
+                options[key] = text.strip()
+                profile_options(options[key])  # known, or the error that lists them
                 continue
             options[key] = Config.parse(key, text)
         except ConfigError as exc:  # a malformed command line: exit 2, as argparse's own errors
