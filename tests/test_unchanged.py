@@ -1,7 +1,9 @@
 """Refactoring moves no number: plans are bitwise those recorded in tests/data/plan_hashes.json.
 
 The file holds the SHA-256 of q and qd (float64, C order) of each paper robot's one-via task
-(via 1.5 s) planned with each of the four methods of RECORDED at seed 0 and default options.
+(via 1.5 s) planned with each of the four methods of RECORDED at seed 0, under the profile
+`paper` (keys `robot/method`: the protocol as it stood before issue 11, whose plans that profile
+reproduces) and under the default options (keys `default/robot/method`, from issue 11 on).
 A change that is meant to move results re-records it (`.venv/bin/python tests/test_unchanged.py
 --record`) and says here and in its commit why. Records:
 
@@ -13,6 +15,9 @@ A change that is meant to move results re-records it (`.venv/bin/python tests/te
 - issue 10 item 4 (the forcing gated once, f = h·B̄·w·(g − x0), as documented; the rollouts
   had applied h twice): every iLWR plan moves (ilwr-pi2 SCARA 3.52e6 → 3.58e6, UR5 1.01e7 →
   1.07e7, ALTS UR5 1.21e7 → 1.26e7); LWR (h ≡ 1) keeps its bits.
+- issue 11 (the learner of docs/algorithm.md §12 becomes the default): the paper profile keeps
+  the digests above, unchanged; the default profile's were added, recorded on the code that
+  computed docs/results (72c3b09's learner).
 """
 
 import hashlib
@@ -37,14 +42,22 @@ def _digest(result: ap.Result) -> str:
     return h.hexdigest()
 
 
-def _digests(robot: str) -> dict[str, str]:
+def _digests(robot: str, profile: str) -> dict[str, str]:
     task = ap.paper_task(robot, via=1.5)
-    return {f"{robot}/{m}": _digest(ap.plan(task, m, seed=0, profile="paper")) for m in RECORDED}
+    prefix = "" if profile == "paper" else f"{profile}/"
+    return {
+        f"{prefix}{robot}/{m}": _digest(ap.plan(task, m, seed=0, profile=profile))
+        for m in RECORDED
+    }
 
 
+@pytest.mark.parametrize("profile", ["paper", "default"])
 @pytest.mark.parametrize("robot", ROBOTS)
-def test_plans_are_bitwise_those_recorded(robot):
-    assert _digests(robot) == {k: v for k, v in HASHES.items() if k.startswith(f"{robot}/")}
+def test_plans_are_bitwise_those_recorded(robot, profile):
+    prefix = f"{robot}/" if profile == "paper" else f"{profile}/{robot}/"
+    recorded = {k: v for k, v in HASHES.items() if k.startswith(prefix)}
+    assert len(recorded) == len(RECORDED)
+    assert _digests(robot, profile) == recorded
 
 
 if __name__ == "__main__":  # --record: write the current plans' digests
@@ -52,6 +65,8 @@ if __name__ == "__main__":  # --record: write the current plans' digests
 
     if sys.argv[1:] != ["--record"]:
         sys.exit(f"usage: {sys.argv[0]} --record   (rewrites {PATH})")
-    digests = {k: v for robot in ROBOTS for k, v in _digests(robot).items()}
+    digests = {
+        k: v for p in ("paper", "default") for robot in ROBOTS for k, v in _digests(robot, p).items()
+    }
     PATH.write_text(json.dumps(digests, indent=1) + "\n")
     print(f"wrote {len(digests)} digests to {PATH}")
