@@ -46,8 +46,7 @@ def _digests(robot: str, profile: str) -> dict[str, str]:
     task = ap.paper_task(robot, via=1.5)
     prefix = "" if profile == "paper" else f"{profile}/"
     return {
-        f"{prefix}{robot}/{m}": _digest(ap.plan(task, m, seed=0, profile=profile))
-        for m in RECORDED
+        f"{prefix}{robot}/{m}": _digest(ap.plan(task, m, seed=0, profile=profile)) for m in RECORDED
     }
 
 
@@ -65,8 +64,9 @@ if __name__ == "__main__":  # --record: write the current plans' digests
 
     if sys.argv[1:] != ["--record"]:
         sys.exit(f"usage: {sys.argv[0]} --record   (rewrites {PATH})")
-    digests = {
-        k: v for p in ("paper", "default") for robot in ROBOTS for k, v in _digests(robot, p).items()
-    }
+    digests = {}
+    for profile in ("paper", "default"):
+        for robot in ROBOTS:
+            digests.update(_digests(robot, profile))
     PATH.write_text(json.dumps(digests, indent=1) + "\n")
     print(f"wrote {len(digests)} digests to {PATH}")

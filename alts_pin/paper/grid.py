@@ -202,6 +202,8 @@ def make_grid(
         raise SweepError("the paper has no two-via task for ur5: use --task one-via")
     if profile not in PROFILES:
         raise SweepError(f"unknown profile {profile!r}; known: {', '.join(PROFILES)}")
+    if options and "profile" in options:
+        raise SweepError("give the profile as make_grid(..., profile=NAME), not as an option")
     if methods is None and profile != "default":
         methods = [m for m in METHODS if METHODS[m].solver == "pi2"]
     methods = _methods(methods)

@@ -44,6 +44,8 @@ def test_grid_checks_its_settings():
     assert json.loads(plain.key)["options"]["learner"] == "pibb"
     with pytest.raises(SweepError, match="unknown profile"):
         make_grid("scara", profile="nope")
+    with pytest.raises(SweepError, match="profile=NAME"):
+        make_grid("scara", options={"profile": "paper"})
     gam = make_grid("scara", task="two-via", seeds=2, basis_counts=[10, 4])
     assert gam.cases == ((1.15, 1.6),) and gam.basis_counts == (4, 10)
     assert {r.basis for r in gam.runs()} == {4, 10} and len(gam.runs()) == 2 * 2 * len(METHODS)
