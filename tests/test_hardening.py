@@ -164,6 +164,9 @@ def _cli(*argv, **kw):
         stderr=subprocess.PIPE,
         text=True,
         env=env,
+        # Ctrl-C as a terminal delivers it: a test run in the background of a non-interactive
+        # shell inherits SIGINT ignored, and Python then never installs its handler
+        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),
         **kw,
     )
 
