@@ -72,23 +72,24 @@ def per_step(terms: dict[str, np.ndarray]) -> np.ndarray:
 
 def step_sums(
     phi: np.ndarray,
-    gain: np.ndarray,
+    half_gain2: np.ndarray,
     qdd: np.ndarray,
     state: np.ndarray,
+    aim: np.ndarray,
     basis_step: np.ndarray,
     targets: Targets,
     weights: CostWeights = CostWeights(),
 ) -> np.ndarray:
     """`per_step(step_costs(...))` from only what eq. (31) reads, (K, N): the learner's form.
 
-    phi: (K, D, N), the basis values of steps 0..N−1, whose forcing is f = gain·φ (gain (D, N));
-    qdd: (K, D, N); state: (K, D, V+2), q at each via state, then q_N and q̇_N; basis_step:
-    (N,), the basis term per step summed over joints.
+    phi: (K, D, N), the basis values of steps 0..N−1, whose forcing is f = gain·φ, half_gain2 =
+    ½ gain² (D, N); qdd: (K, D, N); state: (K, D, V+2), q at each via state, then q_N and q̇_N,
+    compared with aim (`state_aim`); basis_step: (N,), the basis term per step summed over joints.
     """
     n, n_via = phi.shape[-1], len(targets.via_index)
-    out = np.einsum("kdt,kdt,dt->kt", phi, phi, 0.5 * gain * gain)  # ½ f², one pass
+    out = np.einsum("kdt,kdt,dt->kt", phi, phi, half_gain2)  # ½ f², one pass
     out += (0.5 * weights.acceleration) * np.einsum("kdt,kdt->kt", qdd, qdd)
-    r = state - _aim(state, targets)
+    r = state - aim
     per = np.einsum("kdm,kdm->km", r, r)  # (K, V+2): each via, then the two terminal terms
     for j, m in enumerate(targets.via_index):  # one via per state: no `+=` lost to duplicates
         out[:, m - 1] += weights.via * per[:, j]
@@ -99,9 +100,10 @@ def step_sums(
 
 def joint_sums(
     phi: np.ndarray,
-    gain: np.ndarray,
+    half_gain2: np.ndarray,
     qdd: np.ndarray,
     state: np.ndarray,
+    aim: np.ndarray,
     basis_joint: np.ndarray,
     targets: Targets,
     weights: CostWeights = CostWeights(),
@@ -109,18 +111,18 @@ def joint_sums(
     """Eq. (31) of each rollout per joint, (K, D), from what `step_sums` reads (the joints
     separate: the dynamics and every term are per joint); basis_joint: its basis term (D,)."""
     n_via = len(targets.via_index)
-    out = np.einsum("kdt,kdt,dt->kd", phi, phi, 0.5 * gain * gain)
+    out = np.einsum("kdt,kdt,dt->kd", phi, phi, half_gain2)
     out += (0.5 * weights.acceleration) * np.einsum("kdt,kdt->kd", qdd, qdd)
-    r = state - _aim(state, targets)
+    r = state - aim
     r2 = r * r
     out += weights.via * r2[:, :, :n_via].sum(axis=-1)
     out += weights.terminal * (r2[:, :, n_via] + r2[:, :, n_via + 1])
     return out + basis_joint
 
 
-def _aim(state: np.ndarray, targets: Targets) -> np.ndarray:
+def state_aim(targets: Targets) -> np.ndarray:
     """What each state column (each via, then q_N and q̇_N) is compared with, (D, V+2)."""
     n_via = len(targets.via_index)
-    aim = np.zeros(state.shape[1:])
+    aim = np.zeros((len(targets.goal), n_via + 2))
     aim[:, :n_via], aim[:, n_via] = targets.via_q.T, targets.goal
     return aim

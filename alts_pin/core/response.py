@@ -28,7 +28,8 @@ class Response:
     """
 
     problem: object  # the alts.Problem it prices
-    forcing: np.ndarray  # f per unit φ, (D, N+1)
+    half_gain2: np.ndarray  # ½ (f per unit φ)² of steps 0..N−1, (D, N): eq. (31)'s forcing term
+    aim: np.ndarray  # what the state columns are compared with, (D, V+2): `cost.state_aim`
     free: np.ndarray  # X of w = 0, (D, M)
     per_w: np.ndarray  # X per unit weight, (D, P, M)
     per_explore: np.ndarray  # X per unit exploration parameter, (D, n, M)
@@ -51,8 +52,11 @@ class Response:
         basis_term = problem.weights.basis * space.rows_sq[:, :n]
         basis_step, basis_joint = basis_term.sum(axis=0), basis_term.sum(axis=1)
         rms = pi2.unit_rms(space.gain2, problem.scale, window)
-        per_unit = dmp.forcing(np.ones_like(dmp.h), problem.scale)
-        return cls(problem, per_unit, free, per_w, per_explore, rms, basis_step, basis_joint)
+        gain = dmp.forcing(np.ones_like(dmp.h), problem.scale)[:, :n]  # f per unit φ
+        aim = cost_mod.state_aim(problem.targets)
+        return cls(
+            problem, 0.5 * gain * gain, aim, free, per_w, per_explore, rms, basis_step, basis_joint
+        )
 
     def policy(self, space, w: np.ndarray) -> tuple[np.ndarray, np.ndarray, float]:
         """The noiseless policy w: its φ = G·w (D, N+1), its columns X (D, M), its eq. (31)."""
@@ -82,9 +86,10 @@ class Response:
         n, p = self.basis_step.shape[0], self.problem
         return how(
             phi[:, :, :n],
-            self.forcing[:, :n],
+            self.half_gain2,
             x[:, :, :n],
             x[:, :, n:],
+            self.aim,
             basis,
             p.targets,
             p.weights,
