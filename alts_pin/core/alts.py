@@ -196,9 +196,9 @@ class _Run:
         c = self.config
         if self.progress is not None:
             self.progress(self.u)
-        level = c.noise * c.anneal ** (self.u / max(c.updates - 1, 1))  # geometric
+        anneal = c.anneal ** (self.u / max(c.updates - 1, 1))  # geometric
         before = self._judged(b)
-        b, n_new = step(b, c, self.rng, level)
+        b, n_new = step(b, c, self.rng, anneal)
         self.u, self.n_rollouts = self.u + 1, self.n_rollouts + n_new
         self.best = _better(self.best, b.pool, b.gw, b.J)
         self._offer(b.J, b.space, b.w)

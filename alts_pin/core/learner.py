@@ -137,16 +137,18 @@ class Branch:
         return Branch.start(space, resp, w, config, explore, pool)
 
 
-def step(b: Branch, config: Config, rng: np.random.Generator, level: float) -> tuple[Branch, int]:
-    """One update of branch b at exploration `level` (the annealing factor of `config.noise`):
+def step(b: Branch, config: Config, rng: np.random.Generator, anneal: float) -> tuple[Branch, int]:
+    """One update of branch b, its exploration scaled by `anneal` (the annealing schedule's factor):
     new rollouts joined to the reused ones, path probabilities, the new policy and, when
     adapting, the new covariance. Returns (branch, new rollouts)."""
     n_new = config.rollouts if b.pool is None else config.rollouts - config.reuse
     space, resp = b.space, b.resp
     if b.explore is None:  # the paper: σ per joint from the fair protocol, annealed
-        eps = pi2.sample(rng, n_new, pi2.sigma_for(resp.rms, level), space.n_explore)
+        eps = pi2.sample(
+            rng, n_new, pi2.sigma_for(resp.rms, config.noise * anneal), space.n_explore
+        )
     else:
-        eps = b.explore.sample(rng, n_new, level / config.noise if config.noise > 0 else 0.0)
+        eps = b.explore.sample(rng, n_new, anneal)
     phi = b.gw[None] + pi2.perturbation(space.rows, eps, explore_t=space.explore_t)
     keep = b.explore is not None and config.adapt > 0
     if config.learner == "pibb":

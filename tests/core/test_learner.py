@@ -67,7 +67,7 @@ def test_the_pibb_update_is_the_probability_weighted_mean_of_the_samples_per_joi
     space = learner.Space.of(dmp, basis, dual=False)
     resp = alts.Response.of(dmp, space, problem, dmp.transient())
     b = learner.Branch.start(space, resp, w, cfg)
-    after, n_new = learner.step(b, cfg, np.random.default_rng(3), cfg.noise)
+    after, n_new = learner.step(b, cfg, np.random.default_rng(3), 1.0)
     eps = b.explore.sample(np.random.default_rng(3), cfg.rollouts)  # the same draws
     phi = alts.policy_phi(space, w) + pi2.perturbation(space.rows, eps, explore_t=space.explore_t)
     full = alts.evaluate(dmp, space, problem, phi)
