@@ -101,11 +101,21 @@ def _trajectory_costs(q, qd, qdd, targets, weights) -> dict[str, np.ndarray]:
 
 def second_differences(n_steps: int, dt: float) -> np.ndarray:
     """A (N, N+1) with (A x)_i = ẍ_i of the integrator's grid, from rest at x_0."""
+    acc, cols = _acceleration_stencil(n_steps, dt)
+    rows = np.broadcast_to(np.arange(n_steps)[:, None], cols.shape)
+    keep = cols >= 0
     a = np.zeros((n_steps, n_steps + 1))
-    a[0, 0], a[0, 1] = -1.0, 1.0  # ẋ_0 = 0: the ghost x_{−1} equals x_0
-    i = np.arange(1, n_steps)
-    a[i, i - 1], a[i, i], a[i, i + 1] = 1.0, -2.0, 1.0
-    return a / dt**2
+    a[rows[keep], cols[keep]] = acc[keep]
+    return a
+
+
+def _acceleration_stencil(n: int, dt: float) -> tuple[np.ndarray, np.ndarray]:
+    """ẍ_i of the integrator's grid, from rest at x_0, as coefficients (N, 3) on the columns
+    (i − 1, i, i + 1) (N, 3); step 0's column −1 has coefficient 0."""
+    cols = np.arange(n)[:, None] + np.arange(-1, 2)
+    acc = np.tile([1.0, -2.0, 1.0], (n, 1))
+    acc[0] = [0.0, -1.0, 1.0]  # ẋ_0 = 0: the ghost x_{−1} equals x_0
+    return acc / dt**2, cols
 
 
 def _rows(x0, targets, n, dt, weights, dmp) -> tuple[sparse.csr_array, np.ndarray]:
@@ -116,10 +126,7 @@ def _rows(x0, targets, n, dt, weights, dmp) -> tuple[sparse.csr_array, np.ndarra
     """
     d = len(x0)
     goal = np.asarray(targets.goal, float)
-    cols = np.arange(n)[:, None] + np.arange(-1, 2)  # step 0's column −1 has coefficient 0
-    acc = np.tile([1.0, -2.0, 1.0], (n, 1))
-    acc[0] = [0.0, -1.0, 1.0]  # ẋ_0 = 0: the ghost x_{−1} equals x_0
-    acc = acc / dt**2
+    acc, cols = _acceleration_stencil(n, dt)
     blocks = [(np.sqrt(0.5 * weights.acceleration) * acc, cols)]
     rhs = [np.zeros((n, d))]
     if dmp is not None:
