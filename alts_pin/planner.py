@@ -75,6 +75,10 @@ METHODS = {
 }
 
 
+#: The methods that learn from rollouts (the profiles' learner options apply to them only).
+LEARNING = tuple(name for name, m in METHODS.items() if m.solver == "pi2")
+
+
 def make_dmp(kind: str, task: Task, config: Config) -> DMP:
     """The DMP for a task: phase time base τ = duration, transformation τ_x = duration / 4."""
     return DMP(

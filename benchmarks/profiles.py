@@ -14,7 +14,7 @@ import statistics
 from threadpoolctl import threadpool_limits
 
 import alts_pin as ap
-from alts_pin.planner import METHODS
+from alts_pin.planner import LEARNING
 
 
 def main() -> None:
@@ -22,7 +22,7 @@ def main() -> None:
     p.add_argument("--rounds", type=int, default=5)
     p.add_argument("--robots", default="scara,planar10,ur5")
     a = p.parse_args()
-    methods = [m for m in METHODS if METHODS[m].solver == "pi2"]
+    methods = LEARNING
     tasks = {r: ap.paper_task(r, via=1.5) for r in a.robots.split(",")}
     times: dict = {}
     with threadpool_limits(1):

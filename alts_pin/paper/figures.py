@@ -15,7 +15,7 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import ResultError
-from ..planner import METHODS
+from ..planner import LEARNING, METHODS
 from ..plots import bases, finish, method_color, method_label, new_figure
 from ..result import Result
 from .grid import PASS_TOL, Grid
@@ -291,7 +291,7 @@ def optimizer_gap_figure(grids: Sequence[Grid], records: dict[str, dict], out: P
     for g in grids:
         for r in g.runs():
             rec = records.get(r.key)
-            if r.via != via or r.basis != gam or rec is None or METHODS[r.method].solver != "pi2":
+            if r.via != via or r.basis != gam or rec is None or r.method not in LEARNING:
                 continue
             opt = (rec.get("optimality") or {}).get("optimum")
             if opt:

@@ -15,7 +15,7 @@ from dataclasses import dataclass
 
 from ..core.config import LEGACY, PROFILES, Config, profile_options
 from ..errors import AltsPinError
-from ..planner import METHODS
+from ..planner import LEARNING, METHODS
 from .presets import PAPER_ROBOTS, preset_task
 
 __all__ = [
@@ -205,7 +205,7 @@ def make_grid(
     if options and "profile" in options:
         raise SweepError("give the profile as make_grid(..., profile=NAME), not as an option")
     if methods is None and profile != "default":
-        methods = [m for m in METHODS if METHODS[m].solver == "pi2"]
+        methods = LEARNING
     methods = _methods(methods)
     options = profile_options(profile) | dict(options or {})
     if "basis" in options:

@@ -3,7 +3,7 @@
 from pathlib import Path
 
 from alts_pin.paper.grid import Grid, make_grid, parse_times
-from alts_pin.planner import METHODS
+from alts_pin.planner import LEARNING, METHODS
 
 ROOT = Path(__file__).resolve().parents[2]
 
@@ -13,7 +13,6 @@ ROOT = Path(__file__).resolve().parents[2]
 VIA = "1.3,1.7"
 SEEDS = 4
 UPDATES = 40
-LEARNING = [m for m in METHODS if METHODS[m].solver == "pi2"]
 RUNS_DEFAULT = 2 * SEEDS * len(METHODS)
 RUNS = RUNS_DEFAULT + 2 * SEEDS * len(LEARNING)
 CLI_ARGS = [
