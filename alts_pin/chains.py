@@ -136,7 +136,12 @@ def main_chain_end(model: pin.Model, mimic: Collection[str] = ()) -> int:
 
 def default_frame(model: pin.Model, mimic: Collection[str] = ()) -> str:
     """The default end-effector frame: the tool-point link of the main chain."""
-    links = _links_on(model, main_chain_end(model, mimic))
+    return _tool_link(model, main_chain_end(model, mimic))
+
+
+def _tool_link(model: pin.Model, end: int) -> str:
+    """The tool-point link among the links on the chain that ends at joint `end`."""
+    links = _links_on(model, end)
     kept = [n for n in links if not words(n) & _FINGER_WORDS] or links
     for preferred in _PREFERRED:
         named = [n for n in kept if words(n) & preferred]
@@ -205,6 +210,7 @@ def describe(robot: Robot) -> RobotInfo:
     """The joints, frames and chains of `robot` and its defaults (frame, planned, held joints)."""
     model = robot.model
     mimic = {m.joint: m for m in robot.mimic}
+    end = main_chain_end(model, mimic)  # the main chain, searched once for the frame and chains
     gripper = _gripper_joints(model)
     joints = tuple(
         JointInfo(
@@ -236,12 +242,12 @@ def describe(robot: Robot) -> RobotInfo:
         builtin=robot.builtin,
         urdf=None if robot.urdf_path is None else str(robot.urdf_path),
         frame=robot.frame,
-        default_frame=default_frame(model, mimic),
+        default_frame=_tool_link(model, end),
         default_joints=robot.default_joints,
         held=held,
         joints=joints,
         frames=frames,
-        chains=_chains(model, main_chain_end(model, mimic)),
+        chains=_chains(model, end),
         shared_names=tuple((n, tuple(k)) for n, k in kinds.items() if len(k) > 1),
     )
 
