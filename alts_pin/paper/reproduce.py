@@ -73,12 +73,7 @@ def _one_writer(out: Path) -> Iterator[None]:
 
 def _reproduce(grids, out, jobs, quiet, scheduler, figures, log):
     t0 = time.perf_counter()
-    swept = [sweep(g, out, jobs, quiet, scheduler, log) for g in grids]
-    stats = SweepStats(
-        *(sum(getattr(s, k) for s in swept) for k in ("total", "done_before", "computed")),
-        sum(s.elapsed_s for s in swept),
-        swept[-1].records,
-    )
+    stats = sweep(grids, out, jobs, quiet, scheduler, log)
     records = load_runs(out / RUNS_FILE)  # the tables come from the file, nothing else
     summaries = write_tables(grids, out, records)
     figs = []

@@ -12,7 +12,7 @@ import os
 import sys
 import threading
 import time
-from collections.abc import Iterator
+from collections.abc import Iterator, Sequence
 from dataclasses import dataclass, field
 from importlib import metadata
 from pathlib import Path
@@ -154,29 +154,33 @@ def _progress(total: int, initial: int, desc: str, quiet: bool):
 
 
 def sweep(
-    grid: Grid,
+    grid: Grid | Sequence[Grid],
     out: str | os.PathLike,
     jobs: int = -1,
     quiet: bool = False,
     scheduler: str | None = None,
     log=print,
 ) -> SweepStats:
-    """Compute the grid's runs missing from `out`/runs.jsonl, appending each as it finishes."""
+    """Compute the grid's runs missing from `out`/runs.jsonl, appending each as it finishes;
+    several grids of one robot and task (one per profile) are swept as one."""
     if jobs == 0 or jobs < -1:
         raise SweepError(f"jobs must be >= 1 or -1 (all cores), got {jobs}")
+    grids = [grid] if isinstance(grid, Grid) else list(grid)
+    grid = grids[0]
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     path = out / RUNS_FILE
     repair(path)
     records = load_runs(path, warn=_warn)
-    runs = grid.runs()
+    runs = list({r.key: r for g in grids for r in g.runs()}.values())  # in order, each once
     todo = [r for r in runs if r.key not in records]
-    keep = {r.key for r in grid.representatives()}
+    keep = {r.key for g in grids for r in g.representatives()}
     results_dir = out / "results"
     cores = os.cpu_count() or 1
     workers = "dask cluster" if scheduler else f"{cores if jobs == -1 else jobs} job(s)"
+    profiles = f" ({' + '.join(g.profile for g in grids)} profiles)" if len(grids) > 1 else ""
     log(
-        f"{grid.robot} {grid.task}: {len(runs)} runs, {len(runs) - len(todo)} already in "
+        f"{grid.robot} {grid.task}{profiles}: {len(runs)} runs, {len(runs) - len(todo)} already in "
         f"{path}, {len(todo)} to do on {workers}"
     )
     t0 = time.perf_counter()
