@@ -14,11 +14,12 @@ from . import checks
 from . import demo as demo_mod
 from .core import cost as cost_mod
 from .core import exact
-from .core.alts import BasisLearning, Learned, Problem, learn
-from .core.bound import bound
-from .core.config import Config
+from .core.alts import BasisLearning, learn
+from .core.bound import bound, rest_to_rest
+from .core.config import TERM_NAMES, Config
 from .core.dmp import DMP, demo_derivatives, fit_weights, minimum_jerk, target_forcing
 from .core.optimum import optimum
+from .core.problem import Learned, Problem, Targets
 from .errors import ConfigError, TaskError
 from .files import sha256_of
 from .result import (
@@ -80,7 +81,8 @@ LEARNING = tuple(name for name, m in METHODS.items() if m.solver == "pi2")
 
 
 def make_dmp(kind: str, task: Task, config: Config) -> DMP:
-    """The DMP for a task: phase time base τ = duration, transformation τ_x = duration / 4."""
+    """The DMP for a task: phase time base τ = duration, transformation τ_x = duration / 4, the
+    config's gating and goal system."""
     return DMP(
         kind,
         task.duration,
@@ -90,7 +92,22 @@ def make_dmp(kind: str, task: Task, config: Config) -> DMP:
         alpha_x=config.alpha_x,
         rho=config.rho,
         alpha_h=config.alpha_h,
+        gating_kind=config.gating,
+        hold=config.hold,
+        ramp=config.ramp,
+        goal_system=config.goal_system,
     )
+
+
+def make_cost(task: Task, config: Config) -> cost_mod.Cost:
+    """The cost of the config's weights (`weight_NAME`), its vias and end exact where asked."""
+    weights = {name: getattr(config, f"weight_{name}") for name in TERM_NAMES}
+    exact = set()
+    if config.vias == "exact" and task.vias:
+        exact.add("via")
+    if config.rest:
+        exact.add("terminal")
+    return cost_mod.of_weights(weights, exact)
 
 
 def plan(
@@ -126,7 +143,7 @@ def plan(
     with threadpool_limits(1):  # one thread: BLAS/OpenMP oversubscribed the 2 cores here
         dmp = make_dmp(m.kind, task, config)
         checks.check_grid(task, dmp)
-        problem = _problem(task, config)
+        problem = _problem(task, config, dmp)
         warnings = _unreachable_vias(task, problem.scale)
         basis = dmp.initial_basis(task.n_joints, config.basis)
         demo_q, w = _imitate(dmp, task, basis, demo, config)
@@ -158,12 +175,16 @@ def _seed(seed: object) -> int:
 def certificate(dmp: DMP, problem: Problem, out: Learned) -> Optimality:
     """How good a learned policy is: its cost against J* of its final basis (`core.optimum`)
     and that against the any-trajectory bound (`core.bound`), both with the basis's basis term,
-    so that cost ≥ optimum ≥ bound compare like with like."""
+    so that cost ≥ optimum ≥ bound compare like with like; and how smooth it is: its Σ q̈²
+    against the rest-to-rest minimum through the same points (`core.bound.rest_to_rest`)."""
     t0 = time.perf_counter()
     opt = out.optimum or optimum(dmp, out.basis, problem)  # the exact methods solved it
-    basis_term = opt.terms["basis"]
+    basis_term = opt.terms.get("basis", 0.0)
     lower = bound(dmp, problem).total + basis_term
     cost = float(out.final.total[0])
+    smooth = rest_to_rest(problem.x0, problem.targets, dmp.n_steps, dmp.dt)
+    qdd = out.final.qdd[0, :, : dmp.n_steps]
+    acceleration = float(np.einsum("dt,dt->", qdd, qdd))
     return Optimality(
         optimum=opt.total,
         basis_term=basis_term,
@@ -172,18 +193,23 @@ def certificate(dmp: DMP, problem: Problem, out: Learned) -> Optimality:
         basis_gap=opt.total / lower - 1.0,
         via_error=opt.via_error,
         seconds=time.perf_counter() - t0,
+        acceleration=acceleration,
+        smooth_bound=smooth.terms["acceleration"],
+        smoothness=acceleration / smooth.terms["acceleration"],
     )
 
 
-def _problem(task: Task, config: Config) -> Problem:
-    """The task as the core sees it: start, goal, via targets on the grid, forcing scale."""
+def _problem(task: Task, config: Config, dmp: DMP) -> Problem:
+    """The task as the core sees it: start, goal, via targets on the grid, forcing scale, the
+    cost and the goal system's drive."""
     x0, g = np.asarray(task.start, float), np.asarray(task.goal, float)
-    targets = cost_mod.Targets(
+    targets = Targets(
         g,
         np.array(task.via_steps, dtype=int),
         np.array([v.q for v in task.vias]).reshape(-1, len(g)),
     )
-    return Problem(x0, targets, _scale(x0, g, config))
+    cost = make_cost(task, config)
+    return Problem(x0, targets, _scale(x0, g, config), cost, dmp.goal_forcing(x0, g))
 
 
 def _result(task, method, seed, config, dmp, out, demo_q, plan_s, warnings, optimality) -> Result:
@@ -273,6 +299,9 @@ def _imitate(dmp: DMP, task: Task, basis, demo, config: Config):
     qd, qdd = demo_derivatives(q, task.dt)
     x0_d, g_d = q[:, 0], q[:, -1]
     f = target_forcing(dmp, q, qd, qdd, g_d)
+    drive = dmp.goal_forcing(x0_d, g_d)  # what the goal system drives: the rest is forcing
+    if drive is not None:
+        f = f - drive
     w = fit_weights(dmp.rows(basis), f, _scale(x0_d, g_d, config), config.ridge)
     return q, w
 

@@ -98,8 +98,9 @@ def test_a_result_survives_its_json_file(n, d, seed, warnings):
 def test_lfd_then_a_rollout_reproduces_random_smooth_demonstrations(seed, n_kernels, spread, kind):
     from alts_pin.core import alts
     from alts_pin.core.basis import Basis
-    from alts_pin.core.cost import Targets
     from alts_pin.core.dmp import DMP, demo_derivatives, fit_weights, target_forcing
+    from alts_pin.core.learner import Space, policy_phi
+    from alts_pin.core.problem import Problem, Targets
 
     rng = np.random.default_rng(seed)
     dmp = DMP(kind, 5.0, 0.01, tau=5.0, tau_x=1.25)
@@ -108,11 +109,11 @@ def test_lfd_then_a_rollout_reproduces_random_smooth_demonstrations(seed, n_kern
     if kind == "ilwr":  # kernels anywhere, as after basis learning
         c = np.sort(rng.uniform(0, 1, (3, n_kernels)), axis=1)
         basis = Basis(c, rng.uniform(0.5, 2.0, (3, n_kernels)) / n_kernels)
-    problem = alts.Problem(x0, Targets(g, np.zeros(0, int), np.zeros((0, 3))), g - x0)
-    space = alts.Space.of(dmp, basis, False)
+    problem = Problem(x0, Targets(g, np.zeros(0, int), np.zeros((0, 3))), g - x0)
+    space = Space.of(dmp, basis, False)
     w_true = rng.normal(0, spread, (3, space.rows.shape[-1]))
-    demo = alts.evaluate(dmp, space, problem, alts.policy_phi(space, w_true)).q[0]
+    demo = alts.evaluate(dmp, space, problem, policy_phi(space, w_true)).q[0]
     v, a = demo_derivatives(demo, dmp.dt)
     w = fit_weights(space.rows, target_forcing(dmp, demo, v, a, g), problem.scale, 1e-12)
-    q = alts.evaluate(dmp, space, problem, alts.policy_phi(space, w)).q[0]
+    q = alts.evaluate(dmp, space, problem, policy_phi(space, w)).q[0]
     assert np.abs(q - demo).max() <= 1e-6 * (1 + np.abs(demo).max())

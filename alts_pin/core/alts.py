@@ -9,8 +9,8 @@ happen with the basis kept (the control that isolates what the new basis brings)
 """
 
 from collections.abc import Callable
-from dataclasses import dataclass, field
-from typing import TYPE_CHECKING, Literal
+from dataclasses import dataclass
+from typing import Literal
 
 import numpy as np
 
@@ -19,96 +19,28 @@ from . import cost as cost_mod
 from .basis import Basis, uniform_width
 from .config import Config
 from .dmp import DMP, fit_weights
-from .learner import Branch, Pool, Space, step
+from .learner import Branch, Pool, Space, policy_phi, step
+from .problem import BasisTrial, Learned, Problem, Rollouts, Signals, Update
 from .response import Response
-
-if TYPE_CHECKING:  # the type only: optimum imports this module
-    from .optimum import Optimum
 
 BasisLearning = Literal["none", "restart", "gmm"]
 SETTLED = 0.01  # the policy is within 1 % of its branch's best: it has converged (stall rule)
 _POINTS = 800  # at most this many (s, a_f) points per joint go into k-means and EM-GMM
 
-
-@dataclass(frozen=True)
-class Problem:
-    """A joint-space task as the core sees it: start, goal, via targets, forcing scale."""
-
-    x0: np.ndarray
-    targets: cost_mod.Targets
-    scale: np.ndarray  # (g − x0) with the paper's scaling, else ones
-    weights: cost_mod.CostWeights = field(default_factory=cost_mod.CostWeights)  # eq. (31)
-
-    @property
-    def goal(self) -> np.ndarray:
-        return self.targets.goal
-
-
-@dataclass
-class Rollouts:
-    """A batch of rollouts: basis values φ (K, D, N+1), trajectories, and eq. (31) per step."""
-
-    phi: np.ndarray
-    q: np.ndarray
-    qd: np.ndarray
-    qdd: np.ndarray
-    f: np.ndarray
-    step: np.ndarray  # (K, N) all terms, summed over joints
-    terms: dict  # term → (K,) totals
-
-    @property
-    def total(self) -> np.ndarray:
-        return self.step.sum(axis=-1)
-
-
-@dataclass(frozen=True)
-class Update:
-    """One PI² update: the noiseless policy's cost after it, rollouts so far, basis event."""
-
-    update: int
-    cost: float
-    rollouts: int
-    basis_changed: bool = False  # a new basis was adopted (ALTS)
-    basis_event: str | None = None  # "kept" or "reverted" when basis learning ran
-
-
-@dataclass(frozen=True)
-class BasisTrial:
-    """A basis tried by basis learning at `update`, the refit's cost, and whether it was kept."""
-
-    update: int
-    basis: Basis
-    cost_before: float
-    cost_after: float
-    kept: bool
-
-
-@dataclass
-class Learned:
-    """What a learning run returns: final policy, its rollout, and the history."""
-
-    basis: Basis
-    w: np.ndarray
-    final: Rollouts  # the noiseless final policy (K = 1)
-    initial: Rollouts  # the noiseless policy before any update
-    history: list[Update] = field(default_factory=list)
-    bases: list[BasisTrial] = field(default_factory=list)
-    rollouts: int = 0
-    optimum: "Optimum | None" = None  # J* of `basis`, when the run solved it (core/exact.py)
-    best_update: int | None = None  # the update after which the answer was found (`best`)
+__all__ = ["BasisLearning", "evaluate", "learn", "learn_basis", "policy_phi"]
 
 
 def evaluate(dmp: DMP, space: Space, problem: Problem, phi: np.ndarray) -> Rollouts:
-    """Rollouts of basis values φ (K, D, N+1) and their cost, eq. (31) (Algorithm 4)."""
+    """Rollouts of basis values φ (K, D, N+1) and their cost per term (Algorithm 4)."""
     f = dmp.forcing(phi, problem.scale)
-    q, qd, qdd = dmp.integrate(problem.x0, problem.goal, f)
-    terms = cost_mod.step_costs(q, qd, qdd, f, space.rows_sq, problem.targets, problem.weights)
+    drive = f if problem.drive is None else f + problem.drive
+    q, qd, qdd = dmp.integrate(problem.x0, problem.goal, drive)
+    sig = Signals(
+        dmp.n_steps, dmp.dt, trajectories={"q": q, "qd": qd, "qdd": qdd, "f": f},
+        rows_sq=space.rows_sq,
+    )  # fmt: skip
+    terms = problem.cost.step_costs(sig, problem.targets)
     return Rollouts(phi, q, qd, qdd, f, cost_mod.per_step(terms), cost_mod.totals(terms))
-
-
-def policy_phi(space: Space, w: np.ndarray) -> np.ndarray:
-    """φ of the noiseless policy, (1, D, N+1)."""
-    return np.einsum("dtp,dp->dt", space.rows, w)[None]
 
 
 def learn(
@@ -132,9 +64,11 @@ def learn(
     dual = dual and config.learner == "pi2"
     space = Space.of(dmp, basis, dual)
     run = _Run(dmp, problem, config, rng, progress)
+    resp = Response.of(dmp, space, problem, run.window, run.shaped)
+    w = resp.project(w)  # the LfD policy on the constraints (none: itself)
     first = evaluate(dmp, space, problem, policy_phi(space, w))
     run.out = Learned(basis, w, first, first)
-    b = Branch.start(space, Response.of(dmp, space, problem, run.window), w, config)
+    b = Branch.start(space, resp, w, config)
     run.best, run.answer = (b.gw[None], b.J), (b.J, space, w, 0)
     alternations = 0
     while run.can_go(b):
@@ -149,11 +83,9 @@ def learn(
             continue
         b.stalls, alternations = 0, alternations + 1
         elites = b.pool.phi[order[: config.elites]]
-        trial, w_new, refit = _try_basis(
-            dmp, problem, b.space, run.best, elites, config, rng, basis_learning, dual
-        )
+        trial, resp_new, w_new, refit = _try_basis(run, b, elites, basis_learning, dual)
         b.pool = _reused(b.pool, order, config)
-        b = run.contest(b, trial, w_new, float(refit.total[0]), basis_learning)
+        b = run.contest(b, trial, resp_new, w_new, float(refit.total[0]), basis_learning)
     if config.best:
         _, space, w, run.out.best_update = run.answer
     else:
@@ -183,6 +115,7 @@ class _Run:
 
     def __post_init__(self):
         self.window = self.dmp.transient()
+        self.shaped = self.config.shape and self.config.learner == "pibb"
         c = self.config
         self.budget = c.rollouts + (c.updates - 1) * (c.rollouts - c.reuse)  # 2,505 by default
 
@@ -216,16 +149,13 @@ class _Run:
         cost = self.answer[0] if self.config.best else b.J
         self.out.history.append(Update(self.u, cost, self.n_rollouts, kept, event))
 
-    def contest(self, b: Branch, trial: Space, w_new, J_new: float, basis_learning) -> Branch:
+    def contest(self, b: Branch, trial: Space, resp, w_new, J_new: float, basis_learning) -> Branch:
         """Keep the candidate (trial, w_new, its refit's cost J_new) or the incumbent b.
 
         race = 0 (the paper): the candidate is kept if its refit is not worse than b now.
         race > 0: both continue `race` updates each, in turn, on the budget, and the one whose
         best policy is lower is kept — the refit's own cost predicts little (docs §12).
         """
-        resp = (
-            b.resp if trial is b.space else Response.of(self.dmp, trial, self.problem, self.window)
-        )
         cand = b.on(trial, resp, w_new, self.config)
         cand.J, cand.best = J_new, (J_new, w_new)  # the refit's full rollout prices it
         self._offer(J_new, trial, w_new)
@@ -267,18 +197,21 @@ def _reused(pool: Pool, order: np.ndarray, config: Config) -> Pool | None:
     return pool.take(order[: config.reuse]) if config.reuse else None
 
 
-def _try_basis(dmp, problem, space, best, elites, config, rng, basis_learning, dual):
-    """A candidate basis (learned, or the same for the restart control) and the LfD refit of
-    the best trajectory so far on it: (space, w, noiseless rollout)."""
+def _try_basis(run: _Run, b: Branch, elites, basis_learning, dual):
+    """A candidate basis (learned, or the same for the restart control), its `Response`, and
+    the LfD refit of the best trajectory so far on it: (space, response, w, noiseless rollout).
+    """
+    dmp, problem, config, space = run.dmp, run.problem, run.config, b.space
     if basis_learning == "gmm":
-        phi = np.concatenate([elites, best[0]])
-        basis = learn_basis(dmp, problem, space.basis, phi, config, rng)
+        phi = np.concatenate([elites, run.best[0]])
+        basis = learn_basis(dmp, problem, space.basis, phi, config, run.rng)
     else:
         basis = space.basis
     trial = space if basis is space.basis else Space.of(dmp, basis, dual)
-    f = dmp.forcing(best[0][0], problem.scale)
-    w = fit_weights(trial.rows, f, problem.scale, config.ridge)
-    return trial, w, evaluate(dmp, trial, problem, policy_phi(trial, w))
+    resp = b.resp if trial is space else Response.of(dmp, trial, problem, run.window, run.shaped)
+    f = dmp.forcing(run.best[0][0], problem.scale)
+    w = resp.project(fit_weights(trial.rows, f, problem.scale, config.ridge))
+    return trial, resp, w, evaluate(dmp, trial, problem, policy_phi(trial, w))
 
 
 def _better(best: tuple, pool: Pool | None, gw: np.ndarray, J: float) -> tuple:

@@ -1,17 +1,20 @@
-"""The any-trajectory bound: the minimum of eq. (31) without its basis term over every trajectory
-of the transformation system, which no basis and no weights can beat.
+"""Bounds over every trajectory: the minimum of a cost's quadratic terms over any trajectory of
+the transformation system (the certificate's bound, which no basis and no weights can beat),
+and the rest-to-rest minimum-acceleration trajectory through the same points (the smoothness
+certificate's bound).
 
 Any trajectory x from rest at x_0 is the DMP's for the forcing that makes the transformation
 system follow it (`dmp.target_forcing`), and on the integrator's grid (semi-implicit Euler from
-rest, see core/dmp.py) that forcing and the accelerations are stencils of three positions:
+rest, see core/dmp.py) every signal a term reads is a stencil of neighbouring positions:
 
     ẍ_0 = (x_1 − x_0) / dt²,    ẍ_i = (x_{i+1} − 2 x_i + x_{i−1}) / dt²   (i = 1 … N−1),
-    ẋ_i = (x_i − x_{i−1}) / dt,   a_f,i = τ_x² ẍ_i + α_x τ_x ẋ_i + α_x β_x x_i − α_x β_x g.
+    ẋ_i = (x_i − x_{i−1}) / dt,   q⃛_i = (ẍ_i − ẍ_{i−1}) / dt,
+    a_f,i = τ_x² ẍ_i + α_x τ_x ẋ_i + α_x β_x x_i − α_x β_x g − drive_i.
 
-So eq. (31)'s acceleration, forcing, via and terminal terms are |A x − b|² with a banded A, and
-their minimum over x_1 … x_N is one least-squares problem per joint, every joint with the same A.
-Without a DMP the forcing rows are left out: the minimum of the three trajectory terms alone.
-Pure numpy (and scipy's sparse rows and banded Cholesky).
+So a quadratic term is |A x − b|² with a banded A (`Term.residuals`), the constraints are
+linear equalities on x, and the minimum over x_1 … x_N is one banded least-squares problem per
+joint, every joint with the same A. Without a DMP the forcing rows are left out. Pure numpy
+(and scipy's sparse rows, banded Cholesky and sparse LU).
 """
 
 from __future__ import annotations
@@ -21,25 +24,25 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 from scipy import linalg, sparse
+from scipy.sparse import linalg as splinalg
 
-from . import cost as cost_mod
-from .dmp import DMP, demo_derivatives, target_forcing
+from .cost import Cost
+from .dmp import DMP, demo_derivatives
+from .problem import Targets
+from .terms import Acceleration, Residual, Terminal, Via
 
-if TYPE_CHECKING:  # the type only: alts imports far more than this module needs
-    from .alts import Problem
-
-TRAJECTORY_TERMS = ("acceleration", "via", "terminal")
-WEIGHTS = cost_mod.CostWeights()  # eq. (31)
+if TYPE_CHECKING:
+    from .problem import Problem
 
 
 @dataclass(frozen=True)
 class Bound:
-    """The minimizing trajectory, (D, N+1) arrays, and its terms of eq. (31) (no basis term)."""
+    """The minimizing trajectory, (D, N+1) arrays, and its priced terms (no basis term)."""
 
     q: np.ndarray
     qd: np.ndarray
     qdd: np.ndarray
-    terms: dict[str, float]  # acceleration, via, terminal (, forcing with a DMP)
+    terms: dict[str, float]
     per_joint: np.ndarray  # (D,) the same terms summed per joint
 
     @property
@@ -49,119 +52,199 @@ class Bound:
 
 
 def bound(dmp: DMP, problem: Problem) -> Bound:
-    """The lower bound of eq. (31) without its basis term for any trajectory of `dmp`'s
-    transformation system on `problem` (an `alts.Problem`: start, targets, weights).
+    """The lower bound of the problem's cost without its basis term for any trajectory of
+    `dmp`'s transformation system (its constraints held). The forcing scale plays no part: a
+    joint with g = x0 is bounded as if it could be forced."""
+    return minimum(
+        problem.x0, problem.targets, dmp.n_steps, dmp.dt, problem.cost, dmp, problem.drive
+    )
 
-    The forcing scale plays no part: a joint with g = x0 is bounded as if it could be forced.
-    """
-    return soft_minimum(problem.x0, problem.targets, dmp.n_steps, dmp.dt, problem.weights, dmp)
+
+def rest_to_rest(x0: np.ndarray, targets: Targets, n_steps: int, dt: float) -> Bound:
+    """The minimum of Σ_{i<N} ẍ_i² from rest at x0 through every via exactly, ending at rest
+    at the goal exactly (x_N = g, ẋ_N = 0): what any trajectory through the same points must
+    spend in acceleration (its `terms["acceleration"]`, weight 2 so that it is Σ ẍ²)."""
+    smooth = Cost((Acceleration(2.0), Via(1.0, exact=True), Terminal(1.0, exact=True)))
+    return minimum(x0, targets, n_steps, dt, smooth)
 
 
-def soft_minimum(
+def minimum(
     x0: np.ndarray,
-    targets: cost_mod.Targets,
+    targets: Targets,
     n_steps: int,
     dt: float,
-    weights: cost_mod.CostWeights = WEIGHTS,
+    cost: Cost,
     dmp: DMP | None = None,
+    drive: np.ndarray | None = None,
 ) -> Bound:
-    """min over x_1 … x_N of eq. (31)'s acceleration + via + terminal (+ forcing with a `dmp`)
-    terms, from rest at x0; vias and goal are soft, as in eq. (31)."""
+    """min over x_1 … x_N of the cost's quadratic terms (the forcing term only with a `dmp`)
+    from rest at x0, its constraints held exactly."""
     x0 = np.asarray(x0, float)
-    a, b = _rows(x0, targets, n_steps, dt, weights, dmp)
-    a0 = a[:, [0]].toarray()  # x_0 = x0 is fixed: its column goes to the right-hand side
-    x = _banded_lstsq(a[:, 1:], b - a0 * x0[None])
+    stencils = _Stencils(n_steps, dt, dmp, drive, targets.goal)
+    priced = [r for _, r in cost.residuals(n_steps, targets) if dmp is not None or r.signal != "f"]
+    a, b = stencils.rows(priced, len(x0))
+    e, c = stencils.rows(cost.constraint_rows(n_steps, targets), len(x0))
+    x = _constrained_lstsq(a, b, e, c, x0)
     q = np.vstack([x0[None], x]).T
     qd, qdd = demo_derivatives(q, dt)
-    steps = _trajectory_costs(q, qd, qdd, targets, weights)
-    terms = {k: float(v) for k, v in cost_mod.totals(steps).items()}
-    per_joint = sum(v.sum(axis=-1) for v in steps.values())
-    if dmp is not None:
-        f = target_forcing(dmp, q, qd, qdd, targets.goal)
-        terms["forcing"] = float(0.5 * (f[:, :-1] ** 2).sum())
-        per_joint = per_joint + 0.5 * (f[:, :-1] ** 2).sum(axis=-1)
+    terms, per_joint = {}, np.zeros(len(x0))
+    for name, r in cost.residuals(n_steps, targets):
+        if dmp is None and r.signal == "f":
+            continue
+        ar, br = stencils.rows([r], len(x0))
+        value = ((ar @ q.T - br) ** 2).sum(axis=0)  # (D,)
+        terms[name] = terms.get(name, 0.0) + float(value.sum())
+        per_joint = per_joint + value
     return Bound(q, qd, qdd, terms, per_joint)
 
 
-def trajectory_terms(
-    q: np.ndarray, dt: float, targets: cost_mod.Targets, weights: cost_mod.CostWeights
-) -> dict[str, float]:
-    """Acceleration, via and terminal terms of eq. (31) of positions q (D, N+1) from rest, by
-    `cost.step_costs` (the planner's own cost) on the integrator's differences."""
-    steps = _trajectory_costs(q, *demo_derivatives(q, dt), targets, weights)
-    return {k: float(v) for k, v in cost_mod.totals(steps).items()}
-
-
-def _trajectory_costs(q, qd, qdd, targets, weights) -> dict[str, np.ndarray]:
-    """The three trajectory terms per joint and step, (D, N) each."""
-    zeros = np.zeros_like(q)
-    terms = cost_mod.step_costs(q, qd, qdd, zeros, zeros, targets, weights)
-    return {k: terms[k] for k in TRAJECTORY_TERMS}
+def trajectory_terms(q: np.ndarray, dt: float, targets: Targets, cost: Cost) -> dict[str, float]:
+    """The cost's terms that read only the trajectory (acceleration, jerk, via, terminal) of
+    positions q (D, N+1) from rest, on the integrator's differences."""
+    stencils = _Stencils(q.shape[-1] - 1, dt, None, None, targets.goal)
+    out: dict[str, float] = {}
+    for name, r in cost.residuals(q.shape[-1] - 1, targets):
+        if r.signal == "f":
+            continue
+        ar, br = stencils.rows([r], q.shape[0])
+        out[name] = out.get(name, 0.0) + float(((ar @ q.T - br) ** 2).sum())
+    return out
 
 
 def second_differences(n_steps: int, dt: float) -> np.ndarray:
     """A (N, N+1) with (A x)_i = ẍ_i of the integrator's grid, from rest at x_0."""
-    acc, cols = _acceleration_stencil(n_steps, dt)
-    rows = np.broadcast_to(np.arange(n_steps)[:, None], cols.shape)
-    keep = cols >= 0
-    a = np.zeros((n_steps, n_steps + 1))
-    a[rows[keep], cols[keep]] = acc[keep]
-    return a
+    return _Stencils(n_steps, dt, None, None, None).signal("qdd", np.arange(n_steps)).toarray()
 
 
-def _acceleration_stencil(n: int, dt: float) -> tuple[np.ndarray, np.ndarray]:
-    """ẍ_i of the integrator's grid, from rest at x_0, as coefficients (N, 3) on the columns
-    (i − 1, i, i + 1) (N, 3); step 0's column −1 has coefficient 0."""
-    cols = np.arange(n)[:, None] + np.arange(-1, 2)
-    acc = np.tile([1.0, -2.0, 1.0], (n, 1))
-    acc[0] = [0.0, -1.0, 1.0]  # ẋ_0 = 0: the ghost x_{−1} equals x_0
-    return acc / dt**2, cols
+class _Stencils:
+    """Each signal at given steps as sparse rows over x_0 … x_N (and a constant per joint)."""
+
+    def __init__(self, n: int, dt: float, dmp: DMP | None, drive: np.ndarray | None, goal):
+        self.n, self.dt, self.dmp, self.drive, self.goal = n, dt, dmp, drive, goal
+
+    def signal(self, name: str, steps: np.ndarray) -> sparse.csr_array:
+        n, dt, steps = self.n, self.dt, np.asarray(steps, dtype=int)
+        if name == "q":
+            return self._band(steps, {0: 1.0})
+        if name == "qd":  # ẋ_0 = 0 (from rest)
+            rows = self._band(steps, {-1: -1.0 / dt, 0: 1.0 / dt})
+            return rows.multiply((steps > 0)[:, None]).tocsr()
+        if name == "qdd":
+            if np.any(steps >= n):
+                raise ValueError("ẍ_N is not a stencil of the trajectory (it is the forcing's)")
+            rows = self._band(steps, {-1: 1.0, 0: -2.0, 1: 1.0}).tolil()
+            for k in np.flatnonzero(steps == 0):  # ẋ_0 = 0: the ghost x_{−1} equals x_0
+                rows[k, 0], rows[k, 1] = -1.0, 1.0
+            return (rows.tocsr() / dt**2).tocsr()
+        if name == "jerk":
+            prev = self.signal("qdd", np.maximum(steps - 1, 0)).multiply((steps > 0)[:, None])
+            return ((self.signal("qdd", steps) - prev) / dt).tocsr()
+        if name == "f":
+            d = self.dmp
+            return (
+                d.tau_x**2 * self.signal("qdd", steps)
+                + d.alpha_x * d.tau_x * self.signal("qd", steps)
+                + d.alpha_x * d.beta_x * self.signal("q", steps)
+            ).tocsr()
+        raise ValueError(f"unknown signal {name!r}")
+
+    def constant(self, name: str, steps: np.ndarray, goal: np.ndarray) -> np.ndarray:
+        """The part of the signal that does not depend on x, (S, D): the forcing's goal and
+        drive (a_f = F x − α_x β_x g − drive); 0 for every other signal."""
+        if name != "f":
+            return np.zeros((len(steps), len(goal)))
+        d = self.dmp
+        out = -d.alpha_x * d.beta_x * np.broadcast_to(goal, (len(steps), len(goal)))
+        return out if self.drive is None else out - self.drive[:, steps].T
+
+    def rows(self, residuals: list[Residual], d: int) -> tuple[sparse.csr_array, np.ndarray]:
+        """A (R, N+1) and b (R, D) of the residuals as |A x − b|² per joint."""
+        if not residuals:
+            return sparse.csr_array((0, self.n + 1)), np.zeros((0, d))
+        goal = np.zeros(d) if self.goal is None else np.asarray(self.goal, float)
+        a_blocks, b_blocks = [], []
+        for r in residuals:
+            a_blocks.append(r.scale * self.signal(r.signal, r.steps))
+            target = 0.0 if r.target is None else np.asarray(r.target, float)
+            const = self.constant(r.signal, r.steps, goal)
+            b_blocks.append(r.scale * (np.broadcast_to(target, const.shape) - const))
+        return sparse.vstack(a_blocks).tocsr(), np.vstack(b_blocks)
+
+    def _band(self, steps: np.ndarray, offsets: dict[int, float]) -> sparse.csr_array:
+        rows, cols, vals = [], [], []
+        for off, v in offsets.items():
+            c = steps + off
+            ok = (c >= 0) & (c <= self.n)
+            rows.append(np.flatnonzero(ok))
+            cols.append(c[ok])
+            vals.append(np.full(ok.sum(), v))
+        return sparse.csr_array(
+            (np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))),
+            shape=(len(steps), self.n + 1),
+        )
 
 
-def _rows(x0, targets, n, dt, weights, dmp) -> tuple[sparse.csr_array, np.ndarray]:
-    """A (R, N+1), sparse, and b (R, D) of the terms as |A x − b|², x = (x_0 … x_N) per joint.
+def _constrained_lstsq(a, b, e, c, x0: np.ndarray) -> np.ndarray:
+    """argmin over x_1 … x_N of |a x − b|² subject to e x = c, x_0 = x0, per joint (N, D).
 
-    Rows in blocks: acceleration (N), forcing (N, with a DMP), one per via, terminal velocity
-    and position. Step i's stencils act on the columns (i − 1, i, i + 1).
-    """
-    d = len(x0)
-    goal = np.asarray(targets.goal, float)
-    acc, cols = _acceleration_stencil(n, dt)
-    blocks = [(np.sqrt(0.5 * weights.acceleration) * acc, cols)]
-    rhs = [np.zeros((n, d))]
-    if dmp is not None:
-        vel = np.tile([-1.0, 1.0, 0.0], (n, 1)) / dt  # ẋ_i = (x_i − x_{i−1}) / dt, ẋ_0 = 0
-        vel[0] = 0.0
-        pos = np.tile([0.0, 1.0, 0.0], (n, 1))
-        # a_f = F x − α_x β_x g: target_forcing is affine in (x, ẋ, ẍ), so at g = 0 it maps the
-        # stencils of x_i, ẋ_i, ẍ_i to F's. The offset is written as this product, not taken from
-        # target_forcing, whose α_x (β_x g) rounds differently.
-        blocks.append((np.sqrt(0.5) * target_forcing(dmp, pos, vel, acc, np.zeros(n)), cols))
-        rhs.append(np.sqrt(0.5) * dmp.alpha_x * dmp.beta_x * np.broadcast_to(goal, (n, d)))
-    for m, v in zip(targets.via_index, np.asarray(targets.via_q).reshape(-1, d), strict=True):
-        blocks.append((np.array([[np.sqrt(weights.via)]]), np.array([[m]])))
-        rhs.append(np.sqrt(weights.via) * v[None])
-    vel_n = np.sqrt(weights.terminal) * np.array([[-1.0 / dt, 1.0 / dt]])
-    pos_n = np.array([[np.sqrt(weights.terminal)]])
-    blocks += [(vel_n, np.array([[n - 1, n]])), (pos_n, np.array([[n]]))]
-    rhs += [np.zeros((1, d)), np.sqrt(weights.terminal) * goal[None]]
-    starts = np.cumsum([0] + [len(v) for v, _ in blocks])
-    row = np.concatenate(
-        [np.broadcast_to((f + np.arange(len(v)))[:, None], v.shape).ravel()
-         for f, (v, _) in zip(starts, blocks, strict=False)]
-    )  # fmt: skip
-    col = np.concatenate([np.broadcast_to(c, v.shape).ravel() for v, c in blocks])
-    val = np.concatenate([v.ravel() for v, _ in blocks])
-    keep = col >= 0
-    a = sparse.csr_array((val[keep], (row[keep], col[keep])), shape=(starts[-1], n + 1))
-    return a, np.vstack(rhs)
+    A constraint row that leaves one position free fixes it (a via, the goal, then ẋ_N = 0
+    fixes x_{N−1}): those positions are eliminated and the rest stays one banded solve; rows
+    that couple several free positions go to a KKT system."""
+    n1 = a.shape[1]
+    fixed = {0: np.asarray(x0, float)}
+    e = e.tocsr()
+    pending = list(range(e.shape[0]))
+    while pending:
+        left = []
+        for i in pending:
+            cols = e.indices[e.indptr[i] : e.indptr[i + 1]]
+            vals = dict(zip(cols.tolist(), e.data[e.indptr[i] : e.indptr[i + 1]], strict=True))
+            free = [j for j in vals if j not in fixed]
+            if len(free) == 1:
+                j = free[0]
+                rest = sum((v * fixed[k] for k, v in vals.items() if k != j), 0.0)
+                fixed[j] = (c[i] - rest) / vals[j]
+            elif free:
+                left.append(i)
+        if len(left) == len(pending):
+            break
+        pending = left
+    idx = np.array(sorted(fixed))
+    val = np.vstack([fixed[j] for j in idx])
+    free = np.setdiff1d(np.arange(n1), idx)
+    b = b - a[:, idx] @ val
+    a = a[:, free].tocsr()
+    x = np.empty((n1, len(x0)))
+    x[idx] = val
+    if pending:
+        e2, c2 = e[pending][:, free].tocsr(), c[pending] - e[pending][:, idx] @ val
+        x[free] = _kkt(a, b, e2, c2)
+    else:
+        x[free] = _banded_lstsq(a, b)
+    return x[1:]
 
 
-_BAND = 2  # every row touches three neighbouring positions: AᵀA is pentadiagonal
+def _kkt(a, b, e, c) -> np.ndarray:
+    """argmin |a x − b|² subject to e x = c (sparse, columns scaled; one refinement step)."""
+    scale = np.sqrt(_col_sq(a) + _col_sq(e))
+    scale = np.where(scale > 0, scale, 1.0)
+    inv = sparse.diags_array(1.0 / scale)
+    a_s, e_s = (a @ inv).tocsr(), (e @ inv).tocsr()
+    kkt = sparse.bmat([[a_s.T @ a_s, e_s.T], [e_s, None]], format="csc")
+    lu = splinalg.splu(kkt)
+    rhs = np.vstack([a_s.T @ b, c])
+    sol = lu.solve(rhs)
+    sol = sol + lu.solve(rhs - kkt @ sol)  # one step of refinement
+    return sol[: a.shape[1]] / scale[:, None]
+
+
+def _col_sq(a) -> np.ndarray:
+    """Σ_r a_rc² per column c, (C,)."""
+    return np.asarray(a.multiply(a).sum(axis=0)).ravel()
 
 
 def _banded_lstsq(a: sparse.csr_array, b: np.ndarray) -> np.ndarray:
-    """argmin_x |a x − b|² for a sparse a (R, N) whose rows touch ≤ 3 neighbouring columns.
+    """argmin_x |a x − b|² for a sparse a (R, N) whose rows touch a few neighbouring columns.
 
     The columns are scaled to unit norm (the via rows weigh √1e10 beside √0.5); the normal
     equations of the scaled a are banded and solved by Cholesky in O(N), and one step of
@@ -169,12 +252,14 @@ def _banded_lstsq(a: sparse.csr_array, b: np.ndarray) -> np.ndarray:
     paper's tasks; a dense SVD of this 1000 × 500 matrix took 70 ms).
     """
     scale = np.sqrt((a * a).sum(axis=0))
+    scale = np.where(scale > 0, scale, 1.0)
     a = (a @ sparse.diags_array(1.0 / scale)).tocsr()
     gram = (a.T @ a).todia()
     n = a.shape[1]
-    upper = np.zeros((_BAND + 1, n))  # scipy's upper banded storage of aᵀa
-    for k in range(_BAND + 1):
-        upper[_BAND - k, k:] = gram.diagonal(k)
+    band = int(np.max(np.abs(gram.offsets))) if gram.offsets.size else 0
+    upper = np.zeros((band + 1, n))  # scipy's upper banded storage of aᵀa
+    for k in range(band + 1):
+        upper[band - k, k:] = gram.diagonal(k)
     chol = linalg.cholesky_banded(upper)
     x = linalg.cho_solve_banded((chol, False), a.T @ b)
     x = x + linalg.cho_solve_banded((chol, False), a.T @ (b - a @ x))

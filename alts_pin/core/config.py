@@ -9,6 +9,9 @@ import numpy as np
 
 from ..errors import ConfigError
 
+#: The cost's terms that have a weight option `weight_NAME` (`--set weight.NAME=…`).
+TERM_NAMES = ("acceleration", "jerk", "forcing", "via", "terminal", "basis")
+
 
 @dataclass(frozen=True)
 class Config:
@@ -26,11 +29,11 @@ class Config:
     patience: int = 50  # stalls in a row that trigger basis learning (the paper: 3)
     alternations: int = 10  # MaxIter: at most this many basis-learning steps
     width_floor: float = 0.5  # smallest learned width, as a fraction of the uniform width
-    goal_scaling: bool = True  # forcing × (g − x0) as in the paper; False: forcing × 1
+    goal_scaling: bool = False  # forcing × (g − x0) as in the paper; False: forcing × 1
     ridge: float = 1e-8  # LfD regularisation, relative to the mean diagonal of GᵀG
     alpha_x: float = 25.0  # spring-damper gain; β_x = α_x / 4 (critical damping)
-    alpha_h: float = 20.0  # gating steepness (1/s): h falls from 0.99 to 0.01 in 0.46 s
-    rho: float = 0.75  # ϱ: the phase reaches 1 and h = 0.5 at t = ϱτ
+    alpha_h: float = 20.0  # sigmoid gating steepness (1/s): h falls from 0.99 to 0.01 in 0.46 s
+    rho: float = 1.0  # ϱ: the phase reaches 1 (and the sigmoid gating h = 0.5) at t = ϱτ
     tau: float | None = None  # phase time base τ (s); None: the task duration
     tau_x: float | None = None  # transformation time base (s); None: duration / 4
     # The learner (docs/algorithm.md §12). "pibb": per-joint episodic credit, exploration per
@@ -42,6 +45,25 @@ class Config:
     cov_cap: float = 10.0  # largest eigenvalue of the adapted covariance, × σ₀²
     best: bool = True  # the answer is the lowest-cost noiseless policy seen (else the last)
     race: int = 10  # ALTS: updates each basis runs before the better is kept; 0: the refit decides
+    shape: bool = True  # the episodic learner explores ∝ the inverse of the cost's quadratic part
+    # The formulation (docs/algorithm.md §2, §13). The default plans rest to rest: the forcing
+    # is gated by a ramp closed for `hold` s at each end and open after `ramp` s more, the goal
+    # moves from x0 to g as a minimum-jerk goal system, the vias are met exactly and the plan ends
+    # at rest at the goal exactly (constraints on the weights). The paper: eq. (2)'s sigmoid
+    # gating, the goal g from t = 0, soft vias and terminal state (eq. 31's weights).
+    gating: str = "ramp"  # "ramp" or "sigmoid" (eq. 2)
+    hold: float = 0.02  # ramp: s the forcing stays off at each end (held-out calibration)
+    ramp: float = 0.03  # ramp: s it takes to open and to close (held-out calibration)
+    goal_system: str = "min-jerk"  # "min-jerk": g_t moves x0 → g over T; "step": g from t = 0
+    vias: str = "exact"  # "exact": joint-space vias are constraints; "soft": weight_via
+    rest: bool = True  # True: q_N = g and q̇_N = 0 are constraints; False: weight_terminal
+    # The cost's terms (docs/algorithm.md §5): `--set weight.NAME=value`; 0 switches a term off.
+    weight_acceleration: float = 1e3  # ½ w Σ q̈², eq. (31)'s 1e3
+    weight_jerk: float = 0.0  # ½ w Σ q⃛² (q̈ from rest: q̈_{−1} = 0); not in eq. (31)
+    weight_forcing: float = 0.0  # ½ w Σ f²; eq. (31): 1 (its a_f term)
+    weight_via: float = 1e10  # w Σ (q_m − v)² of soft vias, eq. (31)'s 1e10
+    weight_terminal: float = 1e3  # w (q̇_N² + (q_N − g)²) of a soft end, eq. (31)'s 1e3
+    weight_basis: float = 0.1  # w Σ |G_t|², eq. (31)'s basis term (a constant of the basis)
 
     def __post_init__(self):
         for f in fields(self):
@@ -74,6 +96,7 @@ class Config:
     def from_options(cls, profile: str | None = None, **options) -> "Config":
         """A config from keyword options over a named profile (`PROFILES`; None: the defaults);
         an unknown name is an error that suggests the closest."""
+        options = {option_name(k): v for k, v in options.items()}
         for key in options:
             _field(key)
         return cls(**(profile_options(profile) | options))
@@ -113,13 +136,32 @@ class Config:
         return asdict(self)
 
 
-#: Named sets of options. "paper": the protocol of the paper as this project first built it
-#: (eqs. 15–20 with the method's exploration, fixed covariance annealed geometrically to 1 %, the
-#: last policy as the answer, a basis kept when its refit is not worse): bit for bit the plans
-#: of that protocol (tests/test_unchanged.py).
+#: The paper's formulation and cost: eq. (2)'s gating and phase, the goal from t = 0, the
+#: (g − x0) scaling, and eq. (31) with its soft vias and terminal state.
+EQ31 = {
+    "shape": False,
+    "gating": "sigmoid",
+    "hold": 0.0,
+    "ramp": 0.0,
+    "goal_system": "step",
+    "goal_scaling": True,
+    "rho": 0.75,
+    "vias": "soft",
+    "rest": False,
+    "weight_forcing": 1.0,
+}
+
+#: Named sets of options. "eq31": the learners of the default profile on the paper's formulation
+#: and cost, eq. (31) — bit for bit the default plans before the smooth formulation existed.
+#: "paper": the protocol of the paper as this project first built it (eqs. 15–20 with the
+#: method's exploration, fixed covariance annealed geometrically to 1 %, the last policy as the
+#: answer, a basis kept when its refit is not worse) on eq. (31): bit for bit the plans of that
+#: protocol (tests/test_unchanged.py).
 PROFILES: dict[str, dict[str, object]] = {
     "default": {},
+    "eq31": dict(EQ31),
     "paper": {
+        **EQ31,
         "learner": "pi2",
         "adapt": 0.0,
         "noise": 10.0,
@@ -133,9 +175,17 @@ PROFILES: dict[str, dict[str, object]] = {
 #: The value each option added after the paper protocol takes there: a run key leaves such an
 #: option out at this value, so runs.jsonl records of that protocol keep their keys.
 LEGACY = {"learner": "pi2", "adapt": 0.0, "cov_floor": 1e-6, "cov_cap": 10.0, "best": False,
-          "race": 0}  # fmt: skip
+          "race": 0, "shape": False, "gating": "sigmoid", "hold": 0.0, "ramp": 0.0, "goal_system": "step",
+          "vias": "soft", "rest": False, "weight_acceleration": 1e3, "weight_jerk": 0.0,
+          "weight_forcing": 1.0, "weight_via": 1e10, "weight_terminal": 1e3,
+          "weight_basis": 0.1}  # fmt: skip
 
-_CHOICES = {"learner": ("pibb", "pi2")}
+_CHOICES = {
+    "learner": ("pibb", "pi2"),
+    "gating": ("ramp", "sigmoid"),
+    "goal_system": ("min-jerk", "step"),
+    "vias": ("exact", "soft"),
+}
 
 
 def profile_options(profile: str | None) -> dict[str, object]:
@@ -174,6 +224,9 @@ _RANGES: dict[str, tuple[tuple[float, bool], float]] = {
     "cov_floor": ((0, True), 1),
     "cov_cap": ((1, False), 1e6),
     "race": ((0, False), 100_000),
+    "hold": ((0, False), 1e3),
+    "ramp": ((0, False), 1e3),
+    **{f"weight_{t}": ((0, False), 1e16) for t in TERM_NAMES},
 }
 
 
@@ -200,13 +253,20 @@ def _value(f: Field, v: object) -> object:
 
 
 def _field(name: str) -> Field:
-    """The Config field called `name`; an unknown name is an error that suggests the closest."""
+    """The Config field called `name` (`weight.NAME` is `weight_NAME`); an unknown name is an
+    error that suggests the closest."""
+    name = option_name(name)
     by_name = {f.name: f for f in fields(Config)}
     if name not in by_name:
         close = difflib.get_close_matches(name, list(by_name), n=1)
         hint = f"; did you mean {close[0]!r}?" if close else f"; known: {', '.join(by_name)}"
         raise ConfigError(f"unknown option {name!r}{hint}")
     return by_name[name]
+
+
+def option_name(name: str) -> str:
+    """The field of an option as the command line may write it: `weight.via` is `weight_via`."""
+    return name.replace(".", "_", 1) if name.startswith("weight.") else name
 
 
 def _kind(f: Field) -> type:

@@ -1,10 +1,13 @@
 """Batched DMP rollouts on the task grid, and learning from demonstration (LfD).
 
 Transformation system (one form everywhere, see docs/algorithm.md):
-    τ_x² ẍ = α_x (β_x (g − x) − τ_x ẋ) + f,        f = h · B̄ w · (g − x0) = G w · (g − x0)
-integrated by semi-implicit Euler from rest. The system is linear and time-invariant in the
-forcing: a whole batch of rollouts is one convolution with the step's impulse response, run in
-blocks of `_BLOCK` steps (small matrix products) with the 2-state carried from block to block.
+    τ_x² ẍ = α_x (β_x (g_t − x) − τ_x ẋ) + f,      f = h · B̄ w · (g − x0) = G w · (g − x0)
+integrated by semi-implicit Euler from rest. The goal g_t is g from the start (the paper) or a
+goal system that moves from x0 to g over the motion (`goal_system`, docs/algorithm.md §2); the
+gating h is the paper's sigmoid or a ramp that holds the forcing at 0 at both ends (`gating`).
+The system is linear and time-invariant in the forcing: a whole batch of rollouts is one
+convolution with the step's impulse response, run in blocks of `_BLOCK` steps (small matrix
+products) with the 2-state carried from block to block.
 """
 
 from dataclasses import dataclass, field
@@ -16,6 +19,8 @@ from . import basis as basis_mod
 from .phase import exponential_phase, gating, linear_phase, time_grid
 
 Kind = Literal["ilwr", "lwr"]
+Gating = Literal["sigmoid", "ramp"]
+GoalSystem = Literal["step", "min-jerk"]
 _BLOCK = 32  # steps per block of `DMP._forced`: (N+1)·32 + 4 (N/32)² multiply-adds per rollout
 _CHUNK = 16384  # values per batch of rows in `DMP.integrate` (128 KiB per temporary)
 
@@ -32,6 +37,10 @@ class DMP:
     alpha_x: float = 25.0
     rho: float = 0.75
     alpha_h: float = 20.0
+    gating_kind: Gating = "sigmoid"  # eq. (2)'s sigmoid, or a ramp closed at both ends
+    hold: float = 0.0  # ramp: seconds the gate stays closed at each end
+    ramp: float = 0.0  # ramp: seconds it takes to open (and to close)
+    goal_system: GoalSystem = "step"  # g_t = g from t = 0 (the paper), or a minimum-jerk goal
     t: np.ndarray = field(init=False, repr=False)
     s: np.ndarray = field(init=False, repr=False)
     h: np.ndarray = field(init=False, repr=False)
@@ -41,9 +50,15 @@ class DMP:
     def __post_init__(self):
         t = time_grid(self.duration, self.dt)
         if self.kind == "ilwr":
-            s, h = linear_phase(t, self.tau, self.rho), gating(t, self.tau, self.rho, self.alpha_h)
-        else:  # LWR: exponential phase, α_s = α_x / 3 (Sec. II), no gating: s itself decays
-            s, h = exponential_phase(t, self.tau, self.alpha_x / 3.0), np.ones_like(t)
+            s = linear_phase(t, self.tau, self.rho)
+        else:  # LWR: exponential phase, α_s = α_x / 3 (Sec. II)
+            s = exponential_phase(t, self.tau, self.alpha_x / 3.0)
+        if self.gating_kind == "ramp":
+            h = ramp_gate(t, self.duration, self.hold, self.ramp)
+        elif self.kind == "ilwr":
+            h = gating(t, self.tau, self.rho, self.alpha_h)
+        else:  # LWR has no gating: s itself decays
+            h = np.ones_like(t)
         object.__setattr__(self, "t", t)
         object.__setattr__(self, "s", s)
         object.__setattr__(self, "h", h)
@@ -133,6 +148,16 @@ class DMP:
         gated, for scale (g − x0) (D,): f = φ·scale, the gating applied once (eq. 8)."""
         return phi * scale[:, None]
 
+    def goal_forcing(self, x0: np.ndarray, g: np.ndarray) -> np.ndarray | None:
+        """The drive α_x β_x (g_t − g) (D, N+1) that turns the fixed goal g of the integrator into
+        the goal system's g_t; None for the paper's step goal (g_t = g)."""
+        if self.goal_system == "step":
+            return None
+        g = np.asarray(g, float)
+        return (
+            self.alpha_x * self.beta_x * (minimum_jerk(x0, g, self.t, self.duration) - g[:, None])
+        )
+
     def transient(self) -> np.ndarray:
         """Mask of the grid steps in the transient t < ϱτ (where the phase still moves)."""
         return self.t < self.rho * self.tau
@@ -183,10 +208,23 @@ class DMP:
         return e
 
 
+def ramp_gate(t: np.ndarray, duration: float, hold: float, ramp: float) -> np.ndarray:
+    """A gate closed for `hold` s at each end that opens (and closes) over `ramp` s as the
+    minimum-jerk blend, so the forcing and its first two derivatives start and end at 0."""
+    rise = _blend((t - hold) / ramp) if ramp > 0 else (t >= hold).astype(float)
+    fall = _blend((duration - t - hold) / ramp) if ramp > 0 else (duration - t >= hold) * 1.0
+    return rise * fall
+
+
+def _blend(u: np.ndarray) -> np.ndarray:
+    """10u³ − 15u⁴ + 6u⁵ on [0, 1], 0 before and 1 after: the minimum-jerk step."""
+    u = np.clip(u, 0.0, 1.0)
+    return 10 * u**3 - 15 * u**4 + 6 * u**5
+
+
 def minimum_jerk(x0: np.ndarray, g: np.ndarray, t: np.ndarray, duration: float) -> np.ndarray:
     """Minimum-jerk positions x0 → g over `duration`, (D, len(t)): the default demonstration."""
-    u = np.clip(t / duration, 0.0, 1.0)
-    blend = 10 * u**3 - 15 * u**4 + 6 * u**5
+    blend = _blend(t / duration)
     return np.asarray(x0)[:, None] + (np.asarray(g) - np.asarray(x0))[:, None] * blend
 
 

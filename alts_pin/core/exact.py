@@ -25,12 +25,14 @@ from __future__ import annotations
 import numpy as np
 
 from . import alts
-from . import cost as cost_mod
 from .basis import Basis, uniform_width
 from .bound import bound
 from .config import Config
 from .dmp import DMP
-from .optimum import Optimum, optimum
+from .learner import Space, policy_phi
+from .optimum import Optimum, affine_of, optimum
+from .problem import BasisTrial, Learned, Problem, Rollouts, Signals, Targets
+from .response import constraints_of
 
 STEPS = 15  # BFGS steps at most (each: one gradient batch and one to three solves)
 GAP_TOL = 1e-3  # a joint within this of its bound is done (J* / bound − 1, basis term aside)
@@ -43,31 +45,33 @@ _SHRINK = (1.0, 0.25, 0.0625)  # step lengths a joint tries before the step coun
 
 def solve(
     dmp: DMP,
-    problem: alts.Problem,
+    problem: Problem,
     basis: Basis,
     w0: np.ndarray,
     config: Config,
     rng: np.random.Generator,
     basis_learning: alts.BasisLearning = "none",
-) -> alts.Learned:
+) -> Learned:
     """The policy w*(basis) (with "gmm": on the basis `search_basis` finds), as `alts.learn`
     returns a run: final and initial (LfD `w0`) rollouts, no PI² update, no rollout spent."""
-    start = alts.Space.of(dmp, basis, dual=False)
-    initial = alts.evaluate(dmp, start, problem, alts.policy_phi(start, w0))
-    trials: list[alts.BasisTrial] = []
+    start = Space.of(dmp, basis, dual=False)
+    if problem.cost.constraints:  # the LfD policy on the constraints, as the learners start
+        w0 = constraints_of(dmp, problem, start.rows).project(w0)
+    initial = alts.evaluate(dmp, start, problem, policy_phi(start, w0))
+    trials: list[BasisTrial] = []
     if basis_learning == "gmm":
         basis, trials = search_basis(dmp, problem, basis, config, rng)
     elif basis_learning != "none":
         raise ValueError(f"an exact solve has no {basis_learning!r} basis learning")
     opt = optimum(dmp, basis, problem)
-    space = start if basis is start.basis else alts.Space.of(dmp, basis, dual=False)
-    final = alts.evaluate(dmp, space, problem, alts.policy_phi(space, opt.w))
-    return alts.Learned(basis, opt.w, final, initial, [], trials, 0, opt)
+    space = start if basis is start.basis else Space.of(dmp, basis, dual=False)
+    final = alts.evaluate(dmp, space, problem, policy_phi(space, opt.w))
+    return Learned(basis, opt.w, final, initial, [], trials, 0, opt)
 
 
 def search_basis(
-    dmp: DMP, problem: alts.Problem, basis: Basis, config: Config, rng: np.random.Generator
-) -> tuple[Basis, list[alts.BasisTrial]]:
+    dmp: DMP, problem: Problem, basis: Basis, config: Config, rng: np.random.Generator
+) -> tuple[Basis, list[BasisTrial]]:
     """A basis of lower J* than `basis`, joint by joint: proposals, then BFGS steps.
 
     Returns it and the trials: the GMM proposal, the best compressed uniform basis per joint
@@ -77,40 +81,43 @@ def search_basis(
     start = optimum(dmp, basis, problem)
     gmm = alts.learn_basis(dmp, problem, basis, _phi(dmp, basis, start), config, rng)
     family = [_compressed(basis.centers.shape, end) for end in ENDS]
-    per_joint, ws = _each(dmp, problem, [gmm, *family])  # (C, D), (C, D, P)
+    per_joint, ws, lams = _each(dmp, problem, [gmm, *family])  # (C, D), (C, D, P), (C, D, R)
     best = 1 + np.argmin(per_joint[1:], axis=0)  # per joint, the best compressed basis
     rows = np.arange(len(best))
-    proposals = [(gmm, per_joint[0], ws[0])]
-    proposals.append((_pick([gmm, *family], best), per_joint[best, rows], ws[best, rows]))
-    J, W, trials = start.per_joint, start.w, []
-    for k, (proposal, pj, w) in enumerate(proposals, 1):
+    proposals = [(gmm, per_joint[0], ws[0], lams[0])]
+    proposals.append(
+        (_pick([gmm, *family], best), per_joint[best, rows], ws[best, rows], lams[best, rows])
+    )
+    J, W, L, trials = start.per_joint, start.w, _lam(start), []
+    for k, (proposal, pj, w, lam) in enumerate(proposals, 1):
         better = pj < J
-        trials.append(
-            alts.BasisTrial(k, proposal, float(J.sum()), float(pj.sum()), bool(better.any()))
-        )
+        trials.append(BasisTrial(k, proposal, float(J.sum()), float(pj.sum()), bool(better.any())))
         basis = _mix(basis, proposal, better)
         J, W = np.where(better, pj, J), np.where(better[:, None], w, W)
+        L = np.where(better[:, None], lam, L)
     floor = config.width_floor * uniform_width(basis.n_kernels)
     lo = bound(dmp, problem).per_joint
-    basis, more = _descend(dmp, problem, basis, J, W, lo, floor, len(trials))
+    basis, more = _descend(dmp, problem, basis, J, W, L, lo, floor, len(trials))
     return _sorted(basis), trials + more
 
 
-def _descend(dmp, problem, basis, J, W, lo, floor, done: int):
+def _descend(dmp, problem, basis, J, W, L, lo, floor, done: int):
     """BFGS on J*(c, log σ) per joint from `basis` (J* per joint J, its w* W); the trials
     numbered on from `done`. A joint whose step fails restarts from steepest descent, and ends
     after two failures in a row, a step that gains less than _PROGRESS, or near its bound."""
     trials = []
     x = _params(basis)
     active = (problem.scale != 0) & ~_close(J, basis, dmp, problem, lo)
-    grad = _gradient(dmp, problem, x, W, active)
+    grad = _gradient(dmp, problem, x, W, L, active)
     inv_h = _steepest(grad)
     fails = np.zeros(len(x), dtype=int)
     for step in range(done + 1, done + STEPS + 1):
         if not active.any():
             break
         direction = _feasible(-np.einsum("dpq,dq->dp", inv_h, grad), x, floor)
-        x_new, J_new, W_new, moved = _line_search(dmp, problem, x, J, direction, active, floor)
+        x_new, J_new, W_new, L_new, moved = _line_search(
+            dmp, problem, x, J, direction, active, floor
+        )
         failed = active & ~moved
         active &= ~(failed & (fails > 0))
         fails = np.where(failed, fails + 1, 0)
@@ -119,32 +126,34 @@ def _descend(dmp, problem, basis, J, W, lo, floor, done: int):
             continue
         small = moved & (J - J_new < _PROGRESS * J)  # converged: this step is its last
         before, J, W, x_old, x = J.sum(), J_new, W_new, x, x_new
-        g_new = _gradient(dmp, problem, x, W, moved)
+        L = np.where(moved[:, None], L_new, L)
+        g_new = _gradient(dmp, problem, x, W, L, moved)
         inv_h = _bfgs(inv_h, x - x_old, g_new - grad, moved)
         grad = np.where(moved[:, None], g_new, grad)
         basis = _basis(x)
-        trials.append(alts.BasisTrial(step, basis, float(before), float(J.sum()), True))
+        trials.append(BasisTrial(step, basis, float(before), float(J.sum()), True))
         active &= ~small & ~_close(J, basis, dmp, problem, lo)
     return basis, trials
 
 
 def _phi(dmp: DMP, basis: Basis, opt: Optimum) -> np.ndarray:
     """φ (1, D, N+1) of the optimum's weights: the 'elites' whose forcing Algorithm 2 fits."""
-    return alts.policy_phi(alts.Space.of(dmp, basis, dual=False), opt.w)
+    return policy_phi(Space.of(dmp, basis, dual=False), opt.w)
 
 
 def _close(J: np.ndarray, basis: Basis, dmp: DMP, problem, lo: np.ndarray) -> np.ndarray:
     """Joints whose J* (J, per joint) without the basis term is within GAP_TOL of their bound."""
-    rows_sq = alts.Space.of(dmp, basis, dual=False).rows_sq[:, : dmp.n_steps]
-    basis_term = problem.weights.basis * rows_sq.sum(axis=-1)  # as `optimum` prices it
+    rows_sq = Space.of(dmp, basis, dual=False).rows_sq[:, : dmp.n_steps]
+    basis_term = problem.cost.weight("basis") * rows_sq.sum(axis=-1)  # as `optimum` prices it
     return J - basis_term <= (1 + GAP_TOL) * lo
 
 
 def _line_search(dmp, problem, x, J, direction, active, floor):
     """Each active joint tries x + α·direction for α in _SHRINK until its J* decreases (the
-    joints still trying solved together per α). Returns x, J*, w* and which joints moved."""
+    joints still trying solved together per α). Returns x, J*, w*, the constraints' multipliers
+    and which joints moved."""
     moved = np.zeros(len(x), dtype=bool)
-    x, J, W = x.copy(), J.copy(), None
+    x, J, W, L = x.copy(), J.copy(), None, None
     for alpha in _SHRINK:
         trying = active & ~moved
         if not trying.any():
@@ -156,15 +165,17 @@ def _line_search(dmp, problem, x, J, direction, active, floor):
         x[idx], J[idx] = cand[ok], opt.per_joint[ok]
         if W is None:
             W = np.zeros((len(x), opt.w.shape[1]))
-        W[idx] = opt.w[ok]
+            L = np.zeros((len(x), _lam(opt).shape[1]))
+        W[idx], L[idx] = opt.w[ok], _lam(opt)[ok]
         moved[idx] = True
-    return x, J, W, moved
+    return x, J, W, L, moved
 
 
-def _gradient(dmp, problem, x: np.ndarray, w: np.ndarray, which: np.ndarray) -> np.ndarray:
+def _gradient(dmp, problem, x, w: np.ndarray, lam: np.ndarray, which) -> np.ndarray:
     """∂J*/∂x (D, 2Γ) of the joints `which` (0 elsewhere) by central differences of J(x, w*)
-    (the envelope theorem): the bases x ± δ e_j, stacked as 2 × 2Γ copies of those joints, one
-    rollout each.
+    (+ λ*ᵀ times the constraints' residuals where the cost has constraints: the envelope
+    theorem on the Lagrangian): the bases x ± δ e_j, stacked as 2 × 2Γ copies of those joints,
+    one rollout each.
 
     Central, not forward: at fixed w the via term makes J(x, w) strongly curved in x (a forward
     difference of step 1e-6 was off by a factor of 3 on SCARA's two vias).
@@ -175,54 +186,87 @@ def _gradient(dmp, problem, x: np.ndarray, w: np.ndarray, which: np.ndarray) -> 
     n_par = x.shape[1]
     step = _FD * np.eye(n_par)[:, None, :]  # (2Γ, 1, 2Γ): parameter j moved in row j
     xs = x[which][None]
-    costs = _costs_at(
-        dmp, _joints(problem, which), np.concatenate([xs + step, xs - step]), w[which]
-    )
+    held = lam[which] if lam.shape[1] else None
+    stack = np.concatenate([xs + step, xs - step])
+    costs = _costs_at(dmp, _joints(problem, which), stack, w[which], held)
     grad[which] = ((costs[:n_par] - costs[n_par:]) / (2 * _FD)).T
     return grad
 
 
-def _costs_at(dmp, problem, stack: np.ndarray, w: np.ndarray) -> np.ndarray:
-    """Eq. (31) per joint of the weights w (D, P) on each basis of `stack` (C, D, 2Γ), (C, D)."""
+def _costs_at(dmp, problem, stack: np.ndarray, w: np.ndarray, lam) -> np.ndarray:
+    """The cost per joint of the weights w (D, P) on each basis of `stack` (C, D, 2Γ), (C, D),
+    with λ (D, R) times the constraints' residuals (the Lagrangian, whose derivative in the basis
+    is J*'s where the cost has constraints: the envelope theorem)."""
     c, d, _ = stack.shape
     basis, wide = _basis(stack.reshape(c * d, -1)), _wide(problem, c)
-    space = alts.Space.of(dmp, basis, dual=False)
+    space = Space.of(dmp, basis, dual=False)
     # evaluate's rollout, priced once here per joint (evaluate sums over the joints)
-    f = dmp.forcing(alts.policy_phi(space, np.tile(w, (c, 1))), wide.scale)
-    q, qd, qdd = dmp.integrate(wide.x0, wide.goal, f)
-    terms = cost_mod.step_costs(q, qd, qdd, f, space.rows_sq, wide.targets, wide.weights)
-    return sum(v[0].sum(axis=-1) for v in terms.values()).reshape(c, d)
+    f = dmp.forcing(policy_phi(space, np.tile(w, (c, 1))), wide.scale)
+    drive = f if wide.drive is None else f + wide.drive
+    q, qd, qdd = dmp.integrate(wide.x0, wide.goal, drive)
+    sig = Signals(
+        dmp.n_steps, dmp.dt, trajectories={"q": q, "qd": qd, "qdd": qdd, "f": f},
+        rows_sq=space.rows_sq,
+    )  # fmt: skip
+    terms = wide.cost.step_costs(sig, wide.targets)
+    out = sum(v[0].sum(axis=-1) for v in terms.values())
+    if lam is not None:
+        held = wide.cost.constraint_rows(dmp.n_steps, wide.targets)
+        rollout = Rollouts(policy_phi(space, np.tile(w, (c, 1))), q, qd, qdd, f, None, {})
+        r = np.concatenate(
+            [_held(affine_of(rollout, [h], dmp.dt), h) for h in held], axis=1
+        )  # (C·D, R)
+        out = out + np.einsum("dr,dr->d", np.tile(lam, (c, 1)), r)
+    return out.reshape(c, d)
 
 
-def _each(dmp, problem, bases: list[Basis]) -> tuple[np.ndarray, np.ndarray]:
-    """J* per joint (C, D) and w* (C, D, P) of each of C bases, in one stacked solve."""
+def _held(affine: dict, h) -> np.ndarray:
+    """The constraint residual h of one rollout (affine signals of K = 1), (D, S)."""
+    (x,) = affine.values()
+    target = 0.0 if h.target is None else np.asarray(h.target).T
+    return h.scale * (x[..., 0] - target)
+
+
+def _each(dmp, problem, bases: list[Basis]):
+    """J* per joint (C, D), w* (C, D, P) and the multipliers (C, D, R) of each of C bases, in
+    one stacked solve."""
     c, d = len(bases), len(problem.x0)
     stacked = Basis(
         np.concatenate([b.centers for b in bases]), np.concatenate([b.widths for b in bases])
     )
     opt = optimum(dmp, stacked, _wide(problem, c))
-    return opt.per_joint.reshape(c, d), opt.w.reshape(c, d, -1)
+    lam = _lam(opt)
+    return opt.per_joint.reshape(c, d), opt.w.reshape(c, d, -1), lam.reshape(c, d, -1)
 
 
-def _wide(problem: alts.Problem, c: int) -> alts.Problem:
+def _lam(opt: Optimum) -> np.ndarray:
+    """The constraints' multipliers (D, R) of an optimum; (D, 0) without constraints."""
+    if opt.multipliers is None:
+        return np.zeros((len(opt.w), 0))
+    return opt.multipliers
+
+
+def _wide(problem: Problem, c: int) -> Problem:
     """The problem with its joints repeated c times (for c bases stacked along the joints)."""
     tg = problem.targets
-    return alts.Problem(
+    return Problem(
         np.tile(problem.x0, c),
-        cost_mod.Targets(np.tile(tg.goal, c), tg.via_index, np.tile(tg.via_q, (1, c))),
+        Targets(np.tile(tg.goal, c), tg.via_index, np.tile(tg.via_q, (1, c))),
         np.tile(problem.scale, c),
-        problem.weights,
+        problem.cost,
+        None if problem.drive is None else np.tile(problem.drive, (c, 1)),
     )
 
 
-def _joints(problem: alts.Problem, keep: np.ndarray) -> alts.Problem:
+def _joints(problem: Problem, keep: np.ndarray) -> Problem:
     """The problem of the joints `keep` (a mask) alone: joints do not interact."""
     tg = problem.targets
-    return alts.Problem(
+    return Problem(
         problem.x0[keep],
-        cost_mod.Targets(tg.goal[keep], tg.via_index, tg.via_q[:, keep]),
+        Targets(tg.goal[keep], tg.via_index, tg.via_q[:, keep]),
         problem.scale[keep],
-        problem.weights,
+        problem.cost,
+        None if problem.drive is None else problem.drive[keep],
     )
 
 

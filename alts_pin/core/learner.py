@@ -59,6 +59,11 @@ class Space:
         return self.basis.n_kernels if self.dominant is not None else self.rows.shape[-1]
 
 
+def policy_phi(space: Space, w: np.ndarray) -> np.ndarray:
+    """φ of the noiseless policy, (1, D, N+1)."""
+    return np.einsum("dtp,dp->dt", space.rows, w)[None]
+
+
 @dataclass
 class Pool:
     """The rollouts an update weighs: φ (K, D, N+1) and their costs — eq. (31) per step (K, N)
@@ -84,14 +89,14 @@ class Pool:
         pairs = zip(self._arrays(), older._arrays(), strict=True)
         return Pool(*(None if a is None else np.concatenate([a, b]) for a, b in pairs))
 
-    def rebased(self, old: Space, new: Space, weights) -> "Pool | None":
+    def rebased(self, old: Space, new: Space, basis_weight: float) -> "Pool | None":
         """The same rollouts with eq. (31)'s basis term priced on another basis (φ and the
         trajectory terms do not depend on the basis); None where θ only means something in
         the old basis (PI^BB)."""
         if self.theta is not None:
             return None
         n = self.step.shape[-1]
-        step = self.step + weights.basis * (new.rows_sq - old.rows_sq)[:, :n].sum(0)
+        step = self.step + basis_weight * (new.rows_sq - old.rows_sq)[:, :n].sum(0)
         return Pool(self.phi, step, eps=self.eps)
 
     def _arrays(self):
@@ -120,7 +125,7 @@ class Branch:
         """A branch at policy w; with an adapting or episodic learner, its exploration."""
         gw, x, J = resp.policy(space, w)
         if explore is None and (config.adapt > 0 or config.learner == "pibb"):
-            explore = Exploration.isotropic(pi2.sigma_for(resp.rms, config.noise), space.n_explore)
+            explore = Exploration.isotropic(pi2.sigma_for(resp.rms, config.noise), resp.n_explore)
         return cls(space, resp, w, gw, x, J, pool, explore, best=(J, w))
 
     def on(self, space, resp, w, config: Config) -> "Branch":
@@ -128,10 +133,10 @@ class Branch:
         and reuses its rollouts where they mean something there."""
         explore = self.explore
         if explore is not None and space is not self.space:
-            explore = explore.rescaled(pi2.sigma_for(resp.rms, config.noise), space.n_explore)
+            explore = explore.rescaled(pi2.sigma_for(resp.rms, config.noise), resp.n_explore)
         pool = self.pool
         if pool is not None and space is not self.space:
-            pool = pool.rebased(self.space, space, resp.problem.weights)
+            pool = pool.rebased(self.space, space, resp.problem.cost.weight("basis"))
         elif pool is not None and pool.theta is not None:
             pool = None  # θ − w of a refit's w is no sample of its exploration
         return Branch.start(space, resp, w, config, explore, pool)
@@ -144,24 +149,23 @@ def step(b: Branch, config: Config, rng: np.random.Generator, anneal: float) -> 
     n_new = config.rollouts if b.pool is None else config.rollouts - config.reuse
     space, resp = b.space, b.resp
     if b.explore is None:  # the paper: σ per joint from the fair protocol, annealed
-        eps = pi2.sample(
-            rng, n_new, pi2.sigma_for(resp.rms, config.noise * anneal), space.n_explore
-        )
+        eps = pi2.sample(rng, n_new, pi2.sigma_for(resp.rms, config.noise * anneal), resp.n_explore)
     else:
         eps = b.explore.sample(rng, n_new, anneal)
-    phi = b.gw[None] + pi2.perturbation(space.rows, eps, explore_t=space.explore_t)
+    phi = b.gw[None] + pi2.perturbation(space.rows, eps, explore_t=resp.explore_t)
     keep = b.explore is not None and config.adapt > 0
     if config.learner == "pibb":
-        new = Pool(phi, joint=resp.joints(phi, b.x, eps), theta=b.w[None] + eps)
+        new = Pool(phi, joint=resp.joints(phi, b.x, eps), theta=b.w[None] + resp.lift(eps))
         pool = new.joined(b.pool)
         P = pi2.probabilities(pool.joint, config.eliteness)  # (K, D): per joint, episodic
         dev = pool.theta - b.w[None]
-        w = b.w + np.einsum("kd,kdp->dp", P, dev)
-        explore = _adapt(b.explore, dev, P, config) if keep else b.explore
+        w = resp.project(b.w + np.einsum("kd,kdp->dp", P, dev))  # (on the constraints)
+        explore = _adapt(b.explore, resp.coords(dev), P, config) if keep else b.explore
     else:
         pool = Pool(phi, resp.noisy(phi, b.x, eps), eps=eps if keep else None).joined(b.pool)
         P = pi2.probabilities(pi2.cost_to_go(pool.step), config.eliteness)
-        w = b.w + pi2.update(space.rows, pool.phi, b.w, P, space.maps, b.gw)
+        # PI²-DP's ε varies in time: its rollouts leave the constraints, the policy is put back
+        w = resp.project(b.w + pi2.update(space.rows, pool.phi, b.w, P, space.maps, b.gw))
         explore = b.explore
         if keep:  # one probability per rollout for the covariance: eq. (20)'s weights (N − t)
             P_k = np.broadcast_to(_time_average(P), pool.eps.shape[:2])

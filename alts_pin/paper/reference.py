@@ -1,17 +1,12 @@
 """The exact minimum-acceleration trajectory through the via points: the reference row.
 
 On the planner's grid (semi-implicit Euler from rest, see core/dmp.py) the accelerations are
-second differences of the positions,
+second differences of the positions, and "meets the vias and the goal exactly, at rest" fixes
+x_0 = start, x_m = via, x_{N−1} = x_N = goal (ẋ_N = 0): the rest-to-rest minimum of Σ ẍ²
+(`core.bound.rest_to_rest`, the plans' smoothness certificate), priced here by eq. (31)'s
+trajectory terms.
 
-    ẍ_0 = (x_1 − x_0) / dt²,    ẍ_i = (x_{i+1} − 2 x_i + x_{i−1}) / dt²  (i = 1 … N−1),
-
-because ẋ_0 = 0 and ẋ_{i+1} = (x_{i+1} − x_i) / dt. Eq. (31)'s acceleration term
-½ w_a Σ_{i<N} ẍ_i² is then a least-squares objective in x, and "meets the vias and the goal
-exactly, at rest" fixes x_0 = start, x_m = via, x_{N−1} = x_N = goal (ẋ_N = 0). Eliminating the
-fixed values leaves one small unconstrained least-squares problem; every joint shares the same
-matrix, so all joints are one solve with D right-hand sides.
-
-`soft_optimum` is the core's `core.bound.soft_minimum` for the paper's tables, in this module's
+`soft_optimum` is the core's `core.bound.minimum` for the paper's tables, in this module's
 time-first layout: the same three trajectory terms with their weights and no hard constraint
 (a lower bound for any trajectory from rest) and, given a DMP, eq. (31)'s forcing term too
 (`core.bound.bound`: a lower bound on eq. (31) without its basis term for any DMP with that
@@ -28,10 +23,11 @@ from ..core import bound as bound_mod
 from ..core import cost as cost_mod
 from ..core.bound import second_differences
 from ..core.dmp import DMP, demo_derivatives
+from ..core.problem import Targets
 
 __all__ = [
+    "EQ31",
     "TRAJECTORY_TERMS",
-    "WEIGHTS",
     "Reference",
     "derivatives",
     "for_task",
@@ -42,8 +38,8 @@ __all__ = [
     "trajectory_terms",
 ]
 
-TRAJECTORY_TERMS = bound_mod.TRAJECTORY_TERMS
-WEIGHTS = bound_mod.WEIGHTS  # eq. (31)
+TRAJECTORY_TERMS = ("acceleration", "via", "terminal")
+EQ31 = cost_mod.eq31()
 
 
 @dataclass(frozen=True)
@@ -74,20 +70,17 @@ def trajectory_terms(
     goal: np.ndarray,
     via_steps: tuple[int, ...] | np.ndarray,
     via_q: np.ndarray,
-    weights: cost_mod.CostWeights = WEIGHTS,
+    cost: cost_mod.Cost = EQ31,
 ) -> dict[str, float]:
-    """Acceleration, via and terminal terms of eq. (31) for positions q (N+1, D) from rest.
-
-    Computed by `core.cost.step_costs`, the planner's own cost, so the numbers compare exactly.
-    """
+    """The cost's trajectory terms (eq. 31: acceleration, via, terminal) of positions q (N+1, D)
+    from rest, on the integrator's differences (`core.bound.trajectory_terms`)."""
     q = np.asarray(q)
-    return bound_mod.trajectory_terms(
-        q.T, dt, _targets(goal, via_steps, via_q, q.shape[1]), weights
-    )
+    terms = bound_mod.trajectory_terms(q.T, dt, _targets(goal, via_steps, via_q, q.shape[1]), cost)
+    return {k: terms[k] for k in TRAJECTORY_TERMS if k in terms}
 
 
-def _targets(goal, via_steps, via_q, n_joints: int) -> cost_mod.Targets:
-    return cost_mod.Targets(
+def _targets(goal, via_steps, via_q, n_joints: int) -> Targets:
+    return Targets(
         np.asarray(goal, float),
         np.asarray(via_steps, dtype=int).reshape(-1),
         np.asarray(via_q, float).reshape(-1, n_joints),
@@ -108,7 +101,7 @@ def min_acceleration(
     via_q: np.ndarray,
     n_steps: int,
     dt: float,
-    weights: cost_mod.CostWeights = WEIGHTS,
+    cost: cost_mod.Cost = EQ31,
 ) -> Reference:
     """The minimum-acceleration trajectory from rest meeting every via and the goal exactly.
 
@@ -120,19 +113,13 @@ def min_acceleration(
         raise ValueError(f"need at least 3 steps, got {n_steps}")
     if np.any(steps < 1) or np.any(steps > n_steps - 2) or len(set(steps.tolist())) != len(steps):
         raise ValueError(f"via steps must be distinct and in 1 … {n_steps - 2}, got {steps}")
-    a = second_differences(n_steps, dt)
-    fixed_idx = np.concatenate([[0], steps, [n_steps - 1, n_steps]])
-    fixed_val = np.vstack([start, vq, goal, goal])  # (F, D)
-    free = np.setdiff1d(np.arange(n_steps + 1), fixed_idx)
-    q = np.empty((n_steps + 1, len(start)))
-    q[fixed_idx] = fixed_val
-    # min |A_free x_free + A_fixed x_fixed|²: scaling A by dt² keeps the matrix O(1)
-    a_s = a * dt**2
-    rhs = -a_s[:, fixed_idx] @ fixed_val
-    q[free] = np.linalg.lstsq(a_s[:, free], rhs, rcond=None)[0]
+    b = bound_mod.rest_to_rest(start, Targets(goal, steps, vq), n_steps, dt)
+    q = b.q.T.copy()
+    q[0], q[-2:] = start, goal  # held exactly (the solve meets them to rounding)
+    q[steps] = vq
     qd, qdd = derivatives(q, dt)
     t = np.arange(n_steps + 1) * dt
-    return Reference(t, q, qd, qdd, trajectory_terms(q, dt, goal, steps, vq, weights))
+    return Reference(t, q, qd, qdd, trajectory_terms(q, dt, goal, steps, vq, cost))
 
 
 def soft_optimum(
@@ -142,7 +129,7 @@ def soft_optimum(
     via_q: np.ndarray,
     n_steps: int,
     dt: float,
-    weights: cost_mod.CostWeights = WEIGHTS,
+    cost: cost_mod.Cost = EQ31,
     forcing: DMP | None = None,
 ) -> Reference:
     """The minimum of acceleration + via + terminal terms of eq. (31), start fixed, from rest.
@@ -155,27 +142,20 @@ def soft_optimum(
     Computed by the core (`core.bound.soft_minimum`), the planner's certificate's bound.
     """
     start, goal, steps, vq = _points(start, goal, via_steps, via_q)
-    targets = cost_mod.Targets(goal, steps, vq)
-    b = bound_mod.soft_minimum(start, targets, n_steps, dt, weights, forcing)
+    b = bound_mod.minimum(start, Targets(goal, steps, vq), n_steps, dt, cost, forcing)
     t = np.arange(n_steps + 1) * dt
     return Reference(t, b.q.T, b.qd.T, b.qdd.T, dict(b.terms))
 
 
-def for_task(task, weights: cost_mod.CostWeights = WEIGHTS) -> Reference:
+def for_task(task, cost: cost_mod.Cost = EQ31) -> Reference:
     """`min_acceleration` for a `tasks.Task` (its start, goal, joint vias and grid)."""
     vq = np.array([v.q for v in task.vias]).reshape(-1, task.n_joints)
-    return min_acceleration(
-        task.start, task.goal, task.via_steps, vq, task.n_steps, task.dt, weights
-    )
+    return min_acceleration(task.start, task.goal, task.via_steps, vq, task.n_steps, task.dt, cost)
 
 
-def soft_for_task(
-    task,
-    weights: cost_mod.CostWeights = WEIGHTS,
-    forcing: DMP | None = None,
-) -> Reference:
+def soft_for_task(task, cost: cost_mod.Cost = EQ31, forcing: DMP | None = None) -> Reference:
     """`soft_optimum` for a `tasks.Task`; a DMP as `forcing` adds eq. (31)'s forcing term."""
     vq = np.array([v.q for v in task.vias]).reshape(-1, task.n_joints)
     return soft_optimum(
-        task.start, task.goal, task.via_steps, vq, task.n_steps, task.dt, weights, forcing
+        task.start, task.goal, task.via_steps, vq, task.n_steps, task.dt, cost, forcing
     )

@@ -6,7 +6,7 @@ from dataclasses import dataclass, fields
 
 import numpy as np
 
-from ..core.alts import Update
+from ..core.problem import Update
 from ..limits import JointLimits
 
 
@@ -104,6 +104,11 @@ class Optimality(_Part):
     basis_gap: float  # optimum / bound − 1: what the basis leaves to any trajectory
     via_error: float  # the optimum's max joint via error (rad)
     seconds: float  # what computing this certificate took
+    # smoothness (None in files written before it): Σ_{i<N} q̈_i² of the plan (rad²/s⁴), the
+    # rest-to-rest minimum through the same points on the same grid, and their ratio
+    acceleration: float | None = None
+    smooth_bound: float | None = None
+    smoothness: float | None = None
 
 
 @dataclass(frozen=True)

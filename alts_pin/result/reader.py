@@ -142,8 +142,14 @@ class Reader:
         if d is None:  # written before the certificate existed
             return None
         keys = tuple(f.name for f in fields(Optimality))
-        d = self.obj(d, "optimality", keys)
-        return Optimality(*(self.num(d[k], f"optimality.{k}") for k in keys))
+        later = ("acceleration", "smooth_bound", "smoothness")  # absent in older files
+        d = self.obj(d, "optimality", tuple(k for k in keys if k not in later))
+        return Optimality(
+            *(
+                None if k in later and d.get(k) is None else self.num(d[k], f"optimality.{k}")
+                for k in keys
+            )
+        )
 
     def limits(self, d: object) -> Limits | None:
         if d is None:  # results written before the limit check

@@ -6,8 +6,10 @@ import pytest
 from alts_pin.core import alts, cost, learner, pi2
 from alts_pin.core.basis import Basis, uniform_width
 from alts_pin.core.config import Config
-from alts_pin.core.cost import Targets
+from alts_pin.core.cost import eq31
 from alts_pin.core.dmp import DMP, demo_derivatives, fit_weights, minimum_jerk, target_forcing
+from alts_pin.core.learner import Space, policy_phi
+from alts_pin.core.problem import Problem, Signals, Targets
 from alts_pin.errors import ConfigError
 
 X0 = np.array([0.0, 0.0, 0.0])
@@ -16,7 +18,7 @@ G = np.array([0.7068, 1.17964, 0.0])  # the SCARA goal: q3 does not move
 
 def _setup(n_kernels=8):
     dmp = DMP("ilwr", 5.0, 0.01, 5.0, 1.25)
-    problem = alts.Problem(X0, Targets(G, np.array([150]), np.array([[0.0, 0.6435, 0.0]])), G - X0)
+    problem = Problem(X0, Targets(G, np.array([150]), np.array([[0.0, 0.6435, 0.0]])), G - X0)
     basis = dmp.initial_basis(3, n_kernels)
     demo = minimum_jerk(X0, G, dmp.t, 5.0)
     w = fit_weights(
@@ -128,13 +130,13 @@ def test_every_method_spends_the_same_rollout_budget(learning):
 def test_reused_rollouts_are_repriced_exactly_on_a_new_basis():
     dmp, problem, basis, w = _setup()
     # a basis weight other than eq. (31)'s: the re-pricing must use the problem's own weights
-    problem = dataclasses.replace(problem, weights=cost.CostWeights(basis=7.0))
-    old = alts.Space.of(dmp, basis, True)
+    problem = dataclasses.replace(problem, cost=eq31(basis=7.0))
+    old = Space.of(dmp, basis, True)
     new_basis = Basis(basis.centers * 0.9, basis.widths * 0.7)
-    new = alts.Space.of(dmp, new_basis, True)
-    phi = alts.policy_phi(old, w) + np.random.default_rng(0).normal(0, 5, (4, 3, 501))
+    new = Space.of(dmp, new_basis, True)
+    phi = policy_phi(old, w) + np.random.default_rng(0).normal(0, 5, (4, 3, 501))
     pool = learner.Pool(phi, alts.evaluate(dmp, old, problem, phi).step)
-    moved = pool.rebased(old, new, problem.weights)
+    moved = pool.rebased(old, new, problem.cost.weight("basis"))
     fresh = alts.evaluate(dmp, new, problem, phi)
     np.testing.assert_allclose(moved.step, fresh.step, rtol=1e-12)
     np.testing.assert_allclose(moved.total, fresh.total, rtol=1e-12)
@@ -147,19 +149,22 @@ def test_the_linear_response_prices_rollouts_as_a_full_rollout_does(dual):
     problem = dataclasses.replace(
         problem, targets=Targets(G, np.array([120, 150]), np.array([[0.1, 0.6, 0.0]] * 2))
     )
-    space = alts.Space.of(dmp, basis, dual)
+    space = Space.of(dmp, basis, dual)
     resp = alts.Response.of(dmp, space, problem, dmp.transient())
     gw, x, J = resp.policy(space, w)
-    ref = alts.evaluate(dmp, space, problem, alts.policy_phi(space, w))
-    np.testing.assert_allclose(gw, alts.policy_phi(space, w)[0], rtol=1e-13, atol=1e-12)
+    ref = alts.evaluate(dmp, space, problem, policy_phi(space, w))
+    np.testing.assert_allclose(gw, policy_phi(space, w)[0], rtol=1e-13, atol=1e-12)
     assert J == pytest.approx(float(ref.total[0]), rel=1e-12)
     eps = np.random.default_rng(1).normal(0, 30, (4, 3, space.n_explore))
     phi = gw[None] + pi2.perturbation(space.rows, eps, space.dominant, space.coef)
     full = alts.evaluate(dmp, space, problem, phi)
     np.testing.assert_allclose(resp.noisy(phi, x, eps), full.step, rtol=1e-9, atol=1e-9)
     # per joint (the episodic learner's credit): each joint's own terms, summed over steps
-    terms = cost.step_costs(full.q, full.qd, full.qdd, full.f, space.rows_sq, problem.targets)
-    per_joint = sum(v.sum(axis=-1) for v in terms.values())
+    sig = Signals(
+        dmp.n_steps, dmp.dt, rows_sq=space.rows_sq,
+        trajectories={"q": full.q, "qd": full.qd, "qdd": full.qdd, "f": full.f},
+    )  # fmt: skip
+    per_joint = sum(v.sum(axis=-1) for v in problem.cost.step_costs(sig, problem.targets).values())
     np.testing.assert_allclose(resp.joints(phi, x, eps), per_joint, rtol=1e-9, atol=1e-9)
 
 
@@ -170,7 +175,7 @@ def test_basis_learning_sees_at_most_the_documented_number_of_points(monkeypatch
     monkeypatch.setattr(
         alts, "_project", lambda pts, n_k, rng: seen.append(pts.shape[:2]) or real(pts, n_k, rng)
     )
-    phi = alts.policy_phi(alts.Space.of(dmp, basis, True), w).repeat(6, axis=0)
+    phi = policy_phi(Space.of(dmp, basis, True), w).repeat(6, axis=0)
     alts.learn_basis(dmp, problem, basis, phi, Config(), np.random.default_rng(0))
     assert seen == [(2, seen[0][1])], seen  # one batch of the 2 joints with forcing
     assert alts._POINTS // 2 < seen[0][1] <= alts._POINTS, seen
@@ -194,8 +199,8 @@ def test_a_rollout_applies_the_documented_forcing():
     basis = Basis(np.sort(rng.uniform(0, 1, (3, 8)), axis=1), rng.uniform(0.04, 0.2, (3, 8)))
     w = rng.normal(0, 50, (3, 16))
     want = _documented_forcing(dmp, basis, w, problem.scale)
-    space = alts.Space.of(dmp, basis, True)
-    got = alts.evaluate(dmp, space, problem, alts.policy_phi(space, w))
+    space = Space.of(dmp, basis, True)
+    got = alts.evaluate(dmp, space, problem, policy_phi(space, w))
     np.testing.assert_allclose(got.f[0], want, rtol=1e-12, atol=1e-12 * np.abs(want).max())
     q, _, _ = dmp.integrate(problem.x0, problem.goal, want)
     np.testing.assert_allclose(got.q[0], q, rtol=0, atol=1e-12)
@@ -220,10 +225,10 @@ def test_lfd_then_a_rollout_reproduces_a_demonstration_that_moves_through_rho_ta
     assert np.abs(demo_qd[:2, around]).min() > 1e-2  # still moving through ϱτ, where h = ½
     v, a = demo_derivatives(demo, dmp.dt)
     w = fit_weights(dmp.rows(basis), target_forcing(dmp, demo, v, a, G), problem.scale, 1e-12)
-    space = alts.Space.of(dmp, basis, True)
-    q = alts.evaluate(dmp, space, problem, alts.policy_phi(space, w)).q[0]
+    space = Space.of(dmp, basis, True)
+    q = alts.evaluate(dmp, space, problem, policy_phi(space, w)).q[0]
     assert np.abs(q - demo).max() < 1e-6
     # the doubly gated forcing (h² B̄ w) misses it by far: the check tells the two apart
-    f_twice = dmp.h * dmp.forcing(alts.policy_phi(space, w)[0], problem.scale)
+    f_twice = dmp.h * dmp.forcing(policy_phi(space, w)[0], problem.scale)
     q_twice = dmp.integrate(problem.x0, problem.goal, f_twice)[0]
     assert np.abs(q_twice - demo).max() > 1e-3

@@ -3,13 +3,14 @@
 import numpy as np
 import pytest
 
-from alts_pin.core import alts, exact
+from alts_pin.core import exact
 from alts_pin.core.basis import uniform_width
 from alts_pin.core.bound import bound
 from alts_pin.core.config import Config
-from alts_pin.core.cost import Targets
+from alts_pin.core.cost import of_weights
 from alts_pin.core.dmp import DMP
 from alts_pin.core.optimum import optimum
+from alts_pin.core.problem import Problem, Targets
 
 X0 = np.array([0.0, 0.2, 0.0])
 G = np.array([0.7068, 1.17964, 0.0])  # joint 3 starts where it ends: scale 0, no forcing
@@ -18,7 +19,18 @@ TWO_VIAS = (np.array([115, 160]), np.array([[0.5, 0.2, 0.0], [0.2, 0.8, 0.0]]))
 
 def _case(n_kernels=4, vias=TWO_VIAS):
     dmp = DMP("ilwr", 5.0, 0.01, 5.0, 1.25)
-    return dmp, alts.Problem(X0, Targets(G, *vias), G - X0), dmp.initial_basis(3, n_kernels)
+    return dmp, Problem(X0, Targets(G, *vias), G - X0), dmp.initial_basis(3, n_kernels)
+
+
+def _smooth_case(n_kernels=4, vias=TWO_VIAS):
+    """The default formulation: ramp gating, a minimum-jerk goal system, exact vias and rest."""
+    dmp = DMP(
+        "ilwr", 5.0, 0.01, 5.0, 1.25, rho=1.0, gating_kind="ramp", hold=0.02, ramp=0.03,
+        goal_system="min-jerk",
+    )  # fmt: skip
+    cost = of_weights({"acceleration": 1e3, "basis": 0.1}, exact={"via", "terminal"})
+    problem = Problem(X0, Targets(G, *vias), np.ones(3), cost, dmp.goal_forcing(X0, G))
+    return dmp, problem, dmp.initial_basis(3, n_kernels)
 
 
 def test_without_basis_learning_w_is_the_optimum_and_no_rollout_is_spent():
@@ -34,13 +46,15 @@ def test_without_basis_learning_w_is_the_optimum_and_no_rollout_is_spent():
         exact.solve(dmp, problem, basis, w0, Config(), np.random.default_rng(0), "restart")
 
 
-def test_the_envelope_gradient_is_the_gradient_of_j_star():
-    dmp, problem, basis = _case(4)
+@pytest.mark.parametrize("case", [_case, _smooth_case], ids=["eq31", "constrained"])
+def test_the_envelope_gradient_is_the_gradient_of_j_star(case):
+    dmp, problem, basis = case(4)
     x = exact._params(basis)
     x[:, :4] = [0.05, 0.3, 0.5, 0.8]  # inside the bounds: central differences are fair
-    w = optimum(dmp, exact._basis(x), problem).w
-    grad = exact._gradient(dmp, problem, x, w, np.ones(3, dtype=bool))
-    part = exact._gradient(dmp, problem, x, w, np.array([False, True, False]))
+    opt = optimum(dmp, exact._basis(x), problem)
+    w, lam = opt.w, exact._lam(opt)
+    grad = exact._gradient(dmp, problem, x, w, lam, np.ones(3, dtype=bool))
+    part = exact._gradient(dmp, problem, x, w, lam, np.array([False, True, False]))
     np.testing.assert_array_equal(part[1], grad[1])  # joints do not interact
     assert np.all(part[[0, 2]] == 0.0)
     h = 1e-5

@@ -8,6 +8,8 @@ from test_alts import _setup
 from alts_pin.core import alts, explore, learner, optimum, pi2
 from alts_pin.core.basis import Basis
 from alts_pin.core.config import LEGACY, PROFILES, Config
+from alts_pin.core.learner import policy_phi
+from alts_pin.core.problem import Signals
 from alts_pin.errors import ConfigError
 
 
@@ -69,16 +71,23 @@ def test_the_pibb_update_is_the_probability_weighted_mean_of_the_samples_per_joi
     b = learner.Branch.start(space, resp, w, cfg)
     after, n_new = learner.step(b, cfg, np.random.default_rng(3), 1.0)
     eps = b.explore.sample(np.random.default_rng(3), cfg.rollouts)  # the same draws
-    phi = alts.policy_phi(space, w) + pi2.perturbation(space.rows, eps, explore_t=space.explore_t)
+    phi = policy_phi(space, w) + pi2.perturbation(space.rows, eps, explore_t=space.explore_t)
     full = alts.evaluate(dmp, space, problem, phi)
     # each joint's whole-rollout cost, from full rollouts, gives that joint's probabilities
-    terms = alts.cost_mod.step_costs(
-        full.q, full.qd, full.qdd, full.f, space.rows_sq, problem.targets
-    )
-    P = pi2.probabilities(sum(v.sum(axis=-1) for v in terms.values()), cfg.eliteness)
+    P = pi2.probabilities(_joint_costs(full, space, problem), cfg.eliteness)
     assert n_new == cfg.rollouts
     np.testing.assert_allclose(after.w, w + np.einsum("kd,kdp->dp", P, eps), rtol=1e-9, atol=1e-9)
     assert not np.allclose(after.explore.cov, b.explore.cov)  # adapted
+
+
+def _joint_costs(full, space, problem) -> np.ndarray:
+    """Each rollout's cost per joint (K, D), from full rollouts."""
+    sig = Signals(
+        full.q.shape[-1] - 1, 0.01, rows_sq=space.rows_sq,
+        trajectories={"q": full.q, "qd": full.qd, "qdd": full.qdd, "f": full.f},
+    )  # fmt: skip
+    terms = problem.cost.step_costs(sig, problem.targets)
+    return sum(v.sum(axis=-1) for v in terms.values())
 
 
 def test_the_learner_never_asks_for_the_optimum(monkeypatch):
@@ -159,7 +168,7 @@ def test_profiles_set_options_that_explicit_options_override():
     assert Config.from_options("paper", anneal=0.5).anneal == 0.5
     assert Config.from_options("default") == Config()
     assert all(getattr(paper, k) == v for k, v in LEGACY.items())
-    with pytest.raises(ConfigError, match="known: default, paper"):
+    with pytest.raises(ConfigError, match="known: default, eq31, paper"):
         Config.from_options("nope")
     with pytest.raises(ConfigError, match="learner must be one of"):
         Config(learner="cma")

@@ -7,10 +7,15 @@ import pytest
 from alts_pin.core import alts
 from alts_pin.core.basis import Basis
 from alts_pin.core.config import Config
-from alts_pin.core.cost import TERMS, Targets
+from alts_pin.core.cost import eq31
 from alts_pin.core.dmp import DMP, demo_derivatives, fit_weights, minimum_jerk, target_forcing
+from alts_pin.core.learner import Space, policy_phi
 from alts_pin.core.optimum import optimum
+from alts_pin.core.problem import Problem, Rollouts, Signals, Targets
 from alts_pin.paper import reference as ref
+
+TERMS = ("acceleration", "forcing", "via", "terminal", "basis")  # eq. (31)
+EQ31 = Config.from_options("eq31")  # the paper's formulation and cost
 
 X0 = np.array([0.0, 0.2, 0.0])
 G = np.array([0.7068, 1.17964, 0.0])  # joint 3 starts where it ends: scale 0, no forcing
@@ -22,14 +27,14 @@ IDS = ["ilwr-1via", "lwr-1via", "ilwr-2vias", "lwr-2vias"]
 
 def _case(kind, vias, n_kernels=6, x0=X0, g=G):
     dmp = DMP(kind, 5.0, 0.01, 5.0, 1.25)
-    problem = alts.Problem(x0, Targets(g, *vias), g - x0)
+    problem = Problem(x0, Targets(g, *vias), g - x0)
     return dmp, dmp.initial_basis(len(x0), n_kernels), problem
 
 
 def _rollouts(dmp, basis, problem, ws):
     """The project's rollouts (cost included) of a batch of weights (K, D, P)."""
-    space = alts.Space.of(dmp, basis, dual=False)
-    phi = np.concatenate([alts.policy_phi(space, w) for w in ws])
+    space = Space.of(dmp, basis, dual=False)
+    phi = np.concatenate([policy_phi(space, w) for w in ws])
     return alts.evaluate(dmp, space, problem, phi)
 
 
@@ -123,7 +128,7 @@ def test_a_joint_with_scale_zero_gets_no_weights_and_only_its_basis_term():
     dmp, basis, problem = _case("ilwr", ONE_VIA)
     opt = optimum(dmp, basis, problem)
     assert np.all(opt.w[2] == 0.0) and np.all(opt.w[:2] != 0.0)
-    space = alts.Space.of(dmp, basis, dual=False)
+    space = Space.of(dmp, basis, dual=False)
     basis_term = 0.1 * space.rows_sq[2, : dmp.n_steps].sum()
     assert opt.per_joint[2] == pytest.approx(basis_term, rel=1e-12)
 
@@ -134,9 +139,17 @@ def test_the_map_follows_the_forcing_form_of_evaluate(monkeypatch):
     def double_h(dmp, space, problem, phi):
         f = dmp.h * phi * problem.scale[:, None]
         q, qd, qdd = dmp.integrate(problem.x0, problem.goal, f)
-        terms = alts.cost_mod.step_costs(q, qd, qdd, f, space.rows_sq, problem.targets)
-        return alts.Rollouts(
-            phi, q, qd, qdd, f, alts.cost_mod.per_step(terms), alts.cost_mod.totals(terms)
+        sig = Signals(dmp.n_steps, dmp.dt, trajectories=dict(q=q, qd=qd, qdd=qdd, f=f))
+        sig.rows_sq = space.rows_sq
+        terms = eq31().step_costs(sig, problem.targets)
+        return Rollouts(
+            phi,
+            q,
+            qd,
+            qdd,
+            f,
+            sum(v.sum(-2) for v in terms.values()),
+            {k: v.sum(axis=(-2, -1)) for k, v in terms.items()},
         )
 
     dmp, basis, problem = _case("ilwr", ONE_VIA)
@@ -166,11 +179,11 @@ def test_the_scara_paper_task_through_the_library():
     from alts_pin.planner import make_dmp
 
     task = paper_task("scara", via=1.5)
-    config = Config()
+    config = EQ31
     dmp = make_dmp("ilwr", task, config)
     x0, g = np.asarray(task.start, float), np.asarray(task.goal, float)
     vq = np.array([v.q for v in task.vias]).reshape(-1, len(g))
-    problem = alts.Problem(x0, Targets(g, np.array(task.via_steps), vq), g - x0)
+    problem = Problem(x0, Targets(g, np.array(task.via_steps), vq), g - x0)
     basis = dmp.initial_basis(len(g), config.basis)
     opt = optimum(dmp, basis, problem)
     ev = _rollouts(dmp, basis, problem, opt.w[None])
@@ -264,11 +277,11 @@ def test_an_independent_solver_from_the_docs_agrees(robot):
     from alts_pin.planner import make_dmp
 
     task = paper_task(robot, via=1.5)
-    config = Config()
+    config = EQ31
     dmp = make_dmp("ilwr", task, config)
     x0, g = np.asarray(task.start, float), np.asarray(task.goal, float)
     vq = np.array([v.q for v in task.vias]).reshape(-1, len(g))
-    problem = alts.Problem(x0, Targets(g, np.array(task.via_steps), vq), g - x0)
+    problem = Problem(x0, Targets(g, np.array(task.via_steps), vq), g - x0)
     basis = dmp.initial_basis(len(g), config.basis)
     gating = _gating_of_evaluate(task, dmp, basis, problem)  # 2 before issue 10's fix, then 1
     want, w = _independent_optimum(task, gating)

@@ -61,7 +61,7 @@ def test_same_discretisation_as_the_planner_and_below_every_planner():
     r = ref.for_task(task)
     vq = np.array([v.q for v in task.vias])
     for method in ("lwr-pi2", "ilwr-pi2"):
-        res = plan(task, method, seed=0, updates=150)
+        res = plan(task, method, seed=0, updates=150, profile="eq31")
         # eq. (31)'s trajectory terms recomputed from q alone equal the planner's own
         terms = ref.trajectory_terms(res.q, task.dt, task.goal, task.via_steps, vq)
         for k, v in terms.items():
@@ -70,7 +70,7 @@ def test_same_discretisation_as_the_planner_and_below_every_planner():
         assert r.cost < planner
         assert ref.soft_for_task(task).cost < planner
         # with the forcing term: a bound on eq. (31) without its basis term, for any DMP
-        dmp = make_dmp("ilwr", task, Config())
+        dmp = make_dmp("ilwr", task, Config.from_options("eq31"))
         bound = ref.soft_for_task(task, forcing=dmp)
         assert bound.cost < res.cost["total"] - res.cost["terms"]["basis"]
         # its forcing is the planner's forcing when evaluated on the planner's trajectory
