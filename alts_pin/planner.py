@@ -96,12 +96,15 @@ def make_dmp(kind: str, task: Task, config: Config) -> DMP:
         hold=config.hold,
         ramp=config.ramp,
         goal_system=config.goal_system,
+        alpha_s=config.alpha_s,
     )
 
 
 def make_cost(task: Task, config: Config) -> cost_mod.Cost:
     """The cost of the config's weights (`weight_NAME`), its vias and end exact where asked."""
     weights = {name: getattr(config, f"weight_{name}") for name in TERM_NAMES}
+    if not task.vias:  # nothing to price
+        weights["via"] = 0.0
     exact = set()
     if config.vias == "exact" and task.vias:
         exact.add("via")
@@ -143,7 +146,7 @@ def plan(
     with threadpool_limits(1):  # one thread: BLAS/OpenMP oversubscribed the 2 cores here
         dmp = make_dmp(m.kind, task, config)
         checks.check_grid(task, dmp)
-        problem = _problem(task, config, dmp)
+        problem = problem_of(task, config, dmp)
         warnings = _unreachable_vias(task, problem.scale)
         basis = dmp.initial_basis(task.n_joints, config.basis)
         demo_q, w = _imitate(dmp, task, basis, demo, config)
@@ -199,7 +202,7 @@ def certificate(dmp: DMP, problem: Problem, out: Learned) -> Optimality:
     )
 
 
-def _problem(task: Task, config: Config, dmp: DMP) -> Problem:
+def problem_of(task: Task, config: Config, dmp: DMP) -> Problem:
     """The task as the core sees it: start, goal, via targets on the grid, forcing scale, the
     cost and the goal system's drive."""
     x0, g = np.asarray(task.start, float), np.asarray(task.goal, float)

@@ -247,6 +247,7 @@ def test_plan_prints_a_summary_and_writes_json(tmp_path, capfd):
 def test_plan_ilwr_exact_is_its_optimum(tmp_path, capfd):
     out = tmp_path / "r.json"
     argv = ["plan", "--urdf", "scara", "--via", "1.5", "--method", "ilwr-exact", "--json", str(out)]
+    argv += ["--profile", "eq31"]
     assert main(argv) == 0
     text = capfd.readouterr().out
     assert "ilwr-exact, seed 0: weights solved exactly, no rollouts;" in text
@@ -272,7 +273,7 @@ def test_plan_ilwr_exact_is_its_optimum(tmp_path, capfd):
         (["--updates", "0"], r"updates must be in \[1, 100000\], got 0"),
         (["--method", "pi2"], r"invalid choice"),
         (["--profile", "ours"], r"invalid choice"),
-        (["--set", "profile=ours"], r"unknown profile 'ours'; known: default, paper"),
+        (["--set", "profile=ours"], r"unknown profile 'ours'; known: default, eq31, paper"),
         (["--set", "learner=cma"], r"learner must be one of pibb, pi2"),
         (["--demo", "/nonexistent.csv"], r"demonstration file .* not found"),
     ],

@@ -49,6 +49,7 @@ def test_the_paper_tasks_are_ok_at_their_default_via_time(robot, capfd):
 
 def test_a_missed_via_is_a_warning_and_the_tolerance_an_option(tmp_path, capfd):
     argv = ["plan", "--urdf", "scara", "--method", "ilwr-pi2", "--updates", "5"]
+    argv += ["--profile", "eq31"]  # soft vias: the default's exact vias are never missed
     code, _, err = _run(capfd, *argv, "--strict")
     assert code == 3 and re.search(r"warning: via at 1\.5 s missed by \S+ rad / \S+ mm", err)
     code, _, err = _run(capfd, *argv, "--strict", "--via-tolerance", "10,1000")

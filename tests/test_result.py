@@ -42,6 +42,7 @@ def test_json_round_trip_keeps_every_value_and_the_layout(result, tmp_path):
     assert list(raw["cost"]) == ["total", "terms", "initial"]
     assert list(raw["optimality"]) == [
         "optimum", "basis_term", "bound", "optimizer_gap", "basis_gap", "via_error", "seconds",
+        "acceleration", "smooth_bound", "smoothness",
     ]  # fmt: skip
     assert list(raw["history"][0]) == ["update", "cost", "rollouts", "basis_changed", "basis_event"]
     assert list(raw["bases"][0]) == [

@@ -18,6 +18,10 @@ A change that is meant to move results re-records it (`.venv/bin/python tests/te
 - issue 11 (the learner of docs/algorithm.md §12 becomes the default): the paper profile keeps
   the digests above, unchanged; the default profile's were added, recorded on the code that
   computed docs/results (72c3b09's learner).
+- issue 14 (the cost as terms, a smooth default): the default profile's digests of issue 11 are
+  the profile `eq31`'s now (keys `eq31/robot/method`), unchanged — eq. (31) written as a sum of
+  terms prices every rollout bit for bit as before; the new default profile (rest-to-rest
+  formulation, exact vias, shaped exploration) records its own under `default/`.
 """
 
 import hashlib
@@ -50,7 +54,7 @@ def _digests(robot: str, profile: str) -> dict[str, str]:
     }
 
 
-@pytest.mark.parametrize("profile", ["paper", "default"])
+@pytest.mark.parametrize("profile", ["paper", "eq31", "default"])
 @pytest.mark.parametrize("robot", ROBOTS)
 def test_plans_are_bitwise_those_recorded(robot, profile):
     prefix = f"{robot}/" if profile == "paper" else f"{profile}/{robot}/"
@@ -65,7 +69,7 @@ if __name__ == "__main__":  # --record: write the current plans' digests
     if sys.argv[1:] != ["--record"]:
         sys.exit(f"usage: {sys.argv[0]} --record   (rewrites {PATH})")
     digests = {}
-    for profile in ("paper", "default"):
+    for profile in ("paper", "eq31", "default"):
         for robot in ROBOTS:
             digests.update(_digests(robot, profile))
     PATH.write_text(json.dumps(digests, indent=1) + "\n")

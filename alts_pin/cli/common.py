@@ -66,6 +66,8 @@ def print_result(r: Result) -> None:
     print(f"cost {r.cost.total:.4e} (demonstration {r.cost.initial:.3e}): {terms}")
     if r.optimality is not None:
         print(certificate_line(r, method))
+        if r.optimality.smoothness is not None:
+            print(smoothness_line(r))
     for v in r.errors.vias:
         print(f"via at {v.t:.2f} s: {v.joint_rad:.2e} rad, {v.cartesian_mm:.3f} mm")
     e = r.errors
@@ -107,6 +109,15 @@ def certificate_line(r: Result, method: Method | None) -> str:
     ratio = f"{1 + o.optimizer_gap:.2f}×"
     optimum = f"the optimum of its basis ({_num(o.optimum)}; {how})"
     return f"cost {_num(r.cost.total)} = {ratio} {optimum}; {basis}"
+
+
+def smoothness_line(r: Result) -> str:
+    """The smoothness certificate in words: Σ q̈² against the rest-to-rest minimum."""
+    o = r.optimality
+    return (
+        f"smoothness: Σq̈² {_num(o.acceleration)} = {o.smoothness:.2f}× the rest-to-rest "
+        f"minimum through the same points ({_num(o.smooth_bound)})"
+    )
 
 
 def _exact_twin(method: Method | None) -> Method | None:

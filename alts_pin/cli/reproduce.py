@@ -56,9 +56,9 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     rp.add_argument(
         "--profiles",
         metavar="LIST",
-        default="default,paper",
-        help=f"the option profiles to run, first is the main one (default default,paper; known: "
-        f"{', '.join(PROFILES)})",
+        default="default,eq31,paper",
+        help="the option profiles to run, first is the main one (default default,eq31,paper; "
+        f"known: {', '.join(PROFILES)})",
     )
     rp.add_argument("--updates", type=int, help=f"PI² updates (default {Config.updates})")
     rp.add_argument(

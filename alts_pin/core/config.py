@@ -34,6 +34,7 @@ class Config:
     alpha_x: float = 25.0  # spring-damper gain; β_x = α_x / 4 (critical damping)
     alpha_h: float = 20.0  # sigmoid gating steepness (1/s): h falls from 0.99 to 0.01 in 0.46 s
     rho: float = 1.0  # ϱ: the phase reaches 1 (and the sigmoid gating h = 0.5) at t = ϱτ
+    alpha_s: float | None = 0.25  # LWR's phase decay τ ṡ = −α_s s; None: α_x / 3 (Sec. II)
     tau: float | None = None  # phase time base τ (s); None: the task duration
     tau_x: float | None = None  # transformation time base (s); None: duration / 4
     # The learner (docs/algorithm.md §12). "pibb": per-joint episodic credit, exploration per
@@ -139,6 +140,7 @@ class Config:
 #: The paper's formulation and cost: eq. (2)'s gating and phase, the goal from t = 0, the
 #: (g − x0) scaling, and eq. (31) with its soft vias and terminal state.
 EQ31 = {
+    "alpha_s": None,
     "shape": False,
     "gating": "sigmoid",
     "hold": 0.0,
@@ -174,11 +176,21 @@ PROFILES: dict[str, dict[str, object]] = {
 
 #: The value each option added after the paper protocol takes there: a run key leaves such an
 #: option out at this value, so runs.jsonl records of that protocol keep their keys.
-LEGACY = {"learner": "pi2", "adapt": 0.0, "cov_floor": 1e-6, "cov_cap": 10.0, "best": False,
-          "race": 0, "shape": False, "gating": "sigmoid", "hold": 0.0, "ramp": 0.0, "goal_system": "step",
-          "vias": "soft", "rest": False, "weight_acceleration": 1e3, "weight_jerk": 0.0,
-          "weight_forcing": 1.0, "weight_via": 1e10, "weight_terminal": 1e3,
-          "weight_basis": 0.1}  # fmt: skip
+LEGACY = {
+    "learner": "pi2",
+    "adapt": 0.0,
+    "cov_floor": 1e-6,
+    "cov_cap": 10.0,
+    "best": False,
+    "race": 0,
+    # issue 14's formulation and cost (goal_scaling and rho existed before: they stay in keys)
+    **{k: v for k, v in EQ31.items() if k not in ("goal_scaling", "rho")},
+    "weight_acceleration": 1e3,
+    "weight_jerk": 0.0,
+    "weight_via": 1e10,
+    "weight_terminal": 1e3,
+    "weight_basis": 0.1,
+}
 
 _CHOICES = {
     "learner": ("pibb", "pi2"),
@@ -220,6 +232,7 @@ _RANGES: dict[str, tuple[tuple[float, bool], float]] = {
     "rho": ((0.4762, False), 1),
     "tau": ((0, True), 1e4),
     "tau_x": ((0, True), 1e4),
+    "alpha_s": ((0, True), 1e4),
     "adapt": ((0, False), 1),
     "cov_floor": ((0, True), 1),
     "cov_cap": ((1, False), 1e6),

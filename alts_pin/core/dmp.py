@@ -41,6 +41,7 @@ class DMP:
     hold: float = 0.0  # ramp: seconds the gate stays closed at each end
     ramp: float = 0.0  # ramp: seconds it takes to open (and to close)
     goal_system: GoalSystem = "step"  # g_t = g from t = 0 (the paper), or a minimum-jerk goal
+    alpha_s: float | None = None  # LWR's phase decay; None: α_x / 3 (Sec. II)
     t: np.ndarray = field(init=False, repr=False)
     s: np.ndarray = field(init=False, repr=False)
     h: np.ndarray = field(init=False, repr=False)
@@ -52,7 +53,7 @@ class DMP:
         if self.kind == "ilwr":
             s = linear_phase(t, self.tau, self.rho)
         else:  # LWR: exponential phase, α_s = α_x / 3 (Sec. II)
-            s = exponential_phase(t, self.tau, self.alpha_x / 3.0)
+            s = exponential_phase(t, self.tau, self.phase_decay)
         if self.gating_kind == "ramp":
             h = ramp_gate(t, self.duration, self.hold, self.ramp)
         elif self.kind == "ilwr":
@@ -64,6 +65,11 @@ class DMP:
         object.__setattr__(self, "h", h)
         object.__setattr__(self, "_blocks", self._block_maps())
         object.__setattr__(self, "_free", self._unit_free_response())
+
+    @property
+    def phase_decay(self) -> float:
+        """α_s of LWR's phase τ ṡ = −α_s s."""
+        return self.alpha_x / 3.0 if self.alpha_s is None else self.alpha_s
 
     @property
     def beta_x(self) -> float:
@@ -130,7 +136,7 @@ class DMP:
             return basis_mod.uniform(n_joints, n_kernels)
         # LWR: centres at the phase of evenly spaced times; widths half the gap to a neighbour
         c = exponential_phase(
-            np.linspace(0, self.rho * self.tau, n_kernels), self.tau, self.alpha_x / 3
+            np.linspace(0, self.rho * self.tau, n_kernels), self.tau, self.phase_decay
         )
         gaps = np.abs(np.diff(c))
         sigma = 0.5 * np.append(gaps, gaps[-1]) if n_kernels > 1 else np.array([0.5])

@@ -45,6 +45,11 @@ QUICK_SEEDS = {"one-via": 3, "two-via": 5}  # two-via has one row: more seeds fo
 QUICK_UPDATES = 400
 
 
+#: The profiles that run the learning methods only: the paper's exact methods are eq31's (the
+#: same cost and formulation; an exact method explores nothing), run once there.
+LEARNING_ONLY = ("paper",)
+
+
 class SweepError(AltsPinError):
     """A sweep that cannot run: bad grid, unreachable scheduler, missing dask."""
 
@@ -187,9 +192,8 @@ def make_grid(
 ) -> Grid:
     """The grid of a reproduction; None means the paper's setting (or the quick one).
 
-    `profile` names the options the runs start from (`options` override them); a profile other
-    than "default" runs the learning methods only unless `methods` names others (the exact
-    methods explore nothing, so every profile would repeat the same plans).
+    `profile` names the options the runs start from (`options` override them); a profile of
+    `LEARNING_ONLY` runs the learning methods only unless `methods` names others.
     """
     robot = robot.lower()
     if robot not in PAPER_ROBOTS:
@@ -204,7 +208,7 @@ def make_grid(
         raise SweepError(f"unknown profile {profile!r}; known: {', '.join(PROFILES)}")
     if options and "profile" in options:
         raise SweepError("give the profile as make_grid(..., profile=NAME), not as an option")
-    if methods is None and profile != "default":
+    if methods is None and profile in LEARNING_ONLY:
         methods = LEARNING
     methods = _methods(methods)
     options = profile_options(profile) | dict(options or {})

@@ -12,7 +12,8 @@ from dataclasses import dataclass
 import numpy as np
 from threadpoolctl import threadpool_limits
 
-from ..planner import make_dmp
+from ..core.bound import bound as bound_of
+from ..planner import make_dmp, problem_of
 from . import reference as ref_mod
 from .grid import PASS_TOL, Grid
 from .presets import preset_task
@@ -35,6 +36,7 @@ class Cell:
     # the certificate's means (None when a run has none, e.g. a record from before it)
     optimizer_gap: float | None = None  # cost / J* − 1, J* the optimum of the run's final basis
     basis_gap: float | None = None  # J* / bound − 1, bound the optimum over any DMP trajectory
+    smoothness: float | None = None  # Σ q̈² / the rest-to-rest minimum through the same points
 
 
 @dataclass
@@ -47,7 +49,7 @@ class Summary:
     mean: dict[str, Cell]  # the Mean row: every run of the method pooled
     reference: list[float]  # exact minimum-acceleration trajectory cost per row
     soft_bound: list[float]  # unconstrained minimum of the trajectory terms per row
-    dmp_bound: list[float]  # minimum of eq. (31) without the basis term, any DMP, per row
+    dmp_bound: list[float]  # minimum of the grid's cost without its basis term, any DMP, per row
     missing: int
 
 
@@ -61,8 +63,10 @@ def _cell(recs: list[dict]) -> Cell:
     }
     certified = all(r.get("optimality") for r in recs)
     gaps = [
-        float(np.mean([r["optimality"][k] for r in recs])) if certified else None
-        for k in ("optimizer_gap", "basis_gap")
+        float(np.mean([r["optimality"][k] for r in recs]))
+        if certified and all(r["optimality"].get(k) is not None for r in recs)
+        else None
+        for k in ("optimizer_gap", "basis_gap", "smoothness")
     ]
     return Cell(
         len(recs),
@@ -104,5 +108,5 @@ def summarize(grid: Grid, records: dict[str, dict]) -> Summary:
             refs.append(ref_mod.for_task(task).cost)
             soft.append(ref_mod.soft_for_task(task).cost)
             dmp = make_dmp("ilwr", task, config)  # the transformation system every method uses
-            bound.append(ref_mod.soft_for_task(task, forcing=dmp).cost)
+            bound.append(bound_of(dmp, problem_of(task, config, dmp)).total)
     return Summary(grid, rows, cells, mean, refs, soft, bound, missing)

@@ -29,9 +29,11 @@ __all__ = ["SweepStats", "run_one", "sweep", "trajectory_cost"]
 _VERSION = metadata.version("alts-pin")  # written into every record
 
 
-def trajectory_cost(terms: dict) -> float:
-    """Acceleration + via + terminal terms of eq. (31): total − forcing − basis."""
-    return float(sum(terms[k] for k in ref_mod.TRAJECTORY_TERMS))
+def trajectory_cost(task, q) -> float:
+    """Acceleration + via + terminal terms of eq. (31) of a plan's positions q (N+1, D): the
+    paper's trajectory-only cost, the same measure whatever cost the plan optimised."""
+    vq = [v.q for v in task.vias]
+    return float(sum(ref_mod.trajectory_terms(q, task.dt, task.goal, task.via_steps, vq).values()))
 
 
 def run_one(run: Run, keep: bool = False) -> tuple[dict, dict | None]:
@@ -48,7 +50,7 @@ def run_one(run: Run, keep: bool = False) -> tuple[dict, dict | None]:
         "key": run.key,
         "settings": run.settings(),
         "cost": res.cost.to_dict(),
-        "trajectory_cost": trajectory_cost(res.cost["terms"]),
+        "trajectory_cost": trajectory_cost(task, res.q),
         "errors": res.errors.to_dict(),
         "via_error_rad": max(v["joint_rad"] for v in res.errors["vias"]),
         "updates": len(res.history),

@@ -58,8 +58,8 @@ def table_markdown(s: Summary) -> str:
     gammas = ", ".join(str(x) for x in g.basis_counts)
     answer = "best noiseless policy seen" if cfg.best else "final (noiseless) policy"
     lines = [
-        f"# {g.robot}, {g.task}, profile {g.profile}: final cost of eq. (31) when the algorithm "
-        "stops",
+        f"# {g.robot}, {g.task}, profile {g.profile}: final cost of {cost_name(cfg)} when the "
+        "algorithm stops",
         "",
         f"Mean ± standard deviation over {n_seeds} seeds (0…{n_seeds - 1}) of each run's "
         f"{answer}; {cfg.updates} updates × {cfg.rollouts} rollouts; Γ = {gammas} "
@@ -68,16 +68,34 @@ def table_markdown(s: Summary) -> str:
         "",
         f"Profile {g.profile}: learner {cfg.learner}, exploration {cfg.noise:g} (RMS forcing) "
         f"× {cfg.anneal:g} at the end, covariance adaptation {cfg.adapt:g}, basis race "
-        f"{cfg.race} updates, stall patience {cfg.patience} (docs/algorithm.md §12).",
+        f"{cfg.race} updates, stall patience {cfg.patience} (docs/algorithm.md §12); "
+        f"{_formulation(cfg)}.",
         "",
     ]
     lines += _final_cost_section(s)
     lines += _trajectory_section(s)
     lines += _optimum_section(s)
     lines += _certificate_section(s)
+    lines += _smoothness_section(s)
     lines += _via_section(s)
     lines += _terms_section(s)
     return "\n".join(lines) + "\n"
+
+
+def cost_name(cfg) -> str:
+    """What a grid's runs minimise, in words."""
+    if cfg.vias == "soft" and not cfg.rest and cfg.weight_forcing > 0:
+        return "eq. (31)"
+    return "the smooth cost (acceleration; exact vias, an end at rest)"
+
+
+def _formulation(cfg) -> str:
+    if cfg.gating == "sigmoid" and cfg.goal_system == "step":
+        return "the paper's formulation (eq. 2's gating, the goal from t = 0)"
+    return (
+        f"the rest-to-rest formulation (forcing held for {cfg.hold:g} s and ramped over "
+        f"{cfg.ramp:g} s at each end, a minimum-jerk goal system; docs/algorithm.md §13)"
+    )
 
 
 def _final_cost_section(s: Summary) -> list[str]:
@@ -131,13 +149,12 @@ def _trajectory_section(s: Summary) -> list[str]:
 def _optimum_section(s: Summary) -> list[str]:
     lines = [
         "",
-        "## Distance to the optimum of eq. (31)",
+        f"## Distance to the optimum of {cost_name(s.grid.config)}",
         "",
-        "Each method's mean of eq. (31) without its (tiny) basis term, as a multiple of the "
-        "minimum of the same four terms over every trajectory of the transformation system "
-        "(the forcing is then the one that makes the DMP follow the trajectory; "
-        "`alts_pin.paper.reference.soft_optimum` with `forcing`, i.e. `alts_pin.core.bound`): a "
-        "lower bound no DMP can beat.",
+        "Each method's mean cost without its (tiny) basis term, as a multiple of the minimum of "
+        "the same terms over every trajectory of the transformation system (the forcing is then "
+        "the one that makes the DMP follow the trajectory; `alts_pin.core.bound`): a lower bound "
+        "no DMP can beat.",
         "",
     ]
     mean_bound = float(np.mean(s.dmp_bound))
@@ -165,6 +182,21 @@ def _certificate_section(s: Summary) -> list[str]:
     ]
     gaps = lambda c, i: _fmt_gaps(c)  # noqa: E731
     return lines + _method_table(s, [], [], [], gaps)
+
+
+def _smoothness_section(s: Summary) -> list[str]:
+    lines = [
+        "",
+        "## Smoothness: Σ q̈² as a multiple of the rest-to-rest minimum through the same points",
+        "",
+        "Every run's smoothness certificate (`Result.optimality.smoothness`): the plan's sum of "
+        "squared accelerations over the grid against that of the trajectory of least "
+        "acceleration from rest through every via exactly, ending at rest at the goal on the "
+        "same grid (`alts_pin.core.bound.rest_to_rest`), mean over the seeds.",
+        "",
+    ]
+    fmt = lambda c, i: "—" if c is None or c.smoothness is None else f"{c.smoothness:.2f}×"  # noqa: E731
+    return lines + _method_table(s, [], [], [], fmt)
 
 
 def _via_section(s: Summary) -> list[str]:
@@ -196,20 +228,20 @@ def _method_table(s: Summary, extra, fixed, mean, fmt, mean_label: str = "**Mean
 def _terms_section(s: Summary) -> list[str]:
     lines = [
         "",
-        "## Where the final cost comes from: mean of each term of eq. (31) over all runs",
+        "## Where the final cost comes from: mean of each term over all runs",
         "",
     ]
     terms = list(next(iter(s.mean.values())).terms) if s.mean else []
-    header = ["method", *terms, "forcing share"]
+    share = "forcing" in terms
+    header = ["method", *terms] + (["forcing share"] if share else [])
     body = []
     for m in s.grid.methods:
         c = s.mean.get(m)
         if c is None:
             continue
         total = sum(c.terms.values())
-        body.append(
-            [_label(m), *(f"{c.terms[k]:.3e}" for k in terms), f"{c.terms['forcing'] / total:.0%}"]
-        )
+        row = [_label(m), *(f"{c.terms[k]:.3e}" for k in terms)]
+        body.append(row + ([f"{c.terms['forcing'] / total:.0%}"] if share else []))
     return lines + _md_table(header, body)
 
 
@@ -221,7 +253,7 @@ def _fmt_cell(c: Cell | None, what: str) -> str:
 
 
 def _fmt_ratio(c: Cell | None, bound: float) -> str:
-    return "—" if c is None else f"{(c.cost_mean - c.terms['basis']) / bound:.2f}×"
+    return "—" if c is None else f"{(c.cost_mean - c.terms.get('basis', 0.0)) / bound:.2f}×"
 
 
 def _fmt_gaps(c: Cell | None) -> str:
@@ -246,7 +278,7 @@ def _fmt_pass(c: Cell | None, median: bool = False) -> str:
 # each method's columns of table.csv, after its name
 _CSV_FIELDS = (
     "n", "cost_mean", "cost_std", "traj_mean", "traj_std", "via_err_median", "pass_rate",
-    "optimizer_gap_mean", "basis_gap_mean",
+    "optimizer_gap_mean", "basis_gap_mean", "smoothness_mean",
 )  # fmt: skip
 
 
@@ -259,9 +291,9 @@ def table_csv(s: Summary) -> str:
 
     def fields(c: Cell | None) -> list[str]:
         if c is None:
-            return ["0"] + [""] * 8
+            return ["0"] + [""] * (len(_CSV_FIELDS) - 1)
         vals = (c.cost_mean, c.cost_std, c.traj_mean, c.traj_std, c.via_err_median, c.passed / c.n)
-        gaps = ("" if v is None else repr(v) for v in (c.optimizer_gap, c.basis_gap))
+        gaps = ("" if v is None else repr(v) for v in (c.optimizer_gap, c.basis_gap, c.smoothness))
         return [str(c.n), *(repr(v) for v in vals), *gaps]
 
     for i, (case, gam) in enumerate(s.rows):
@@ -302,28 +334,34 @@ def write_tables(
 
 
 def _profiles_section(summaries: list[Summary]) -> list[str]:
-    """Each learning method under each profile: mean cost, optimizer gap, vias passed."""
+    """Each method under each profile: mean cost, optimizer gap, smoothness, vias passed."""
     names = [s.grid.profile for s in summaries]
     lines = [
         "",
         f"# The profiles side by side: {', '.join(names)}",
         "",
-        "Per method and profile, the Mean row over every run: mean final cost, mean optimizer "
-        "gap (cost / J* of the run's final basis − 1) and seeds passing every via. The first "
-        "profile's cost is the reference of the ratio.",
+        "Per method and profile, the Mean row over every run: mean final cost (of the profile's "
+        "own cost: " + "; ".join(f"{n}, {cost_name(s.grid.config)}" for n, s in zip(
+            names, summaries, strict=True)) + "), mean optimizer gap (cost / J* of the run's "
+        "final basis − 1), smoothness (Σ q̈² / the rest-to-rest minimum through the same points) "
+        "and seeds passing every via; — where a profile does not run the method.",
         "",
-    ]
-    header = ["method"] + [f"{what}, {n}" for what in ("cost", "gap", "passed") for n in names]
-    header.insert(1 + len(names), f"cost ratio {names[0]} / {names[1]}")
+    ]  # fmt: skip
+    kinds = ("cost", "gap", "smoothness", "passed")
+    header = ["method"] + [f"{what}, {n}" for what in kinds for n in names]
+    methods = dict.fromkeys(m for s in summaries for m in s.grid.methods)
     body = []
-    for m in summaries[0].grid.methods:
+    for m in methods:
         cells = [s.mean.get(m) for s in summaries]
-        if any(c is None for c in cells):
+        if all(c is None for c in cells):
             continue
-        row = [_label(m)] + [f"{c.cost_mean:.3e}" for c in cells]
-        row.append(f"{cells[0].cost_mean / cells[1].cost_mean:.3f}")
-        row += ["—" if c.optimizer_gap is None else f"{c.optimizer_gap:.3f}" for c in cells]
-        row += [f"{c.passed}/{c.n}" for c in cells]
+        row = [_label(m)]
+        row += ["—" if c is None else f"{c.cost_mean:.3e}" for c in cells]
+        row += ["—" if c is None or c.optimizer_gap is None else f"{c.optimizer_gap:.3f}"
+                for c in cells]  # fmt: skip
+        row += ["—" if c is None or c.smoothness is None else f"{c.smoothness:.2f}×"
+                for c in cells]  # fmt: skip
+        row += ["—" if c is None else f"{c.passed}/{c.n}" for c in cells]
         body.append(row)
     return lines + _md_table(header, body)
 
@@ -342,4 +380,4 @@ def headline(summary: Summary) -> Iterable[str]:
     ref = float(np.mean(summary.reference))
     yield f"  {'reference':<17} trajectory-only {ref:.3e} (exact minimum acceleration)"
     bound = float(np.mean(summary.dmp_bound))
-    yield f"  {'bound':<17} mean cost {bound:.3e} (eq. 31 without basis term, any DMP)"
+    yield f"  {'bound':<17} mean cost {bound:.3e} (without the basis term, any DMP)"

@@ -3,7 +3,7 @@ import dataclasses
 import numpy as np
 import pytest
 
-from alts_pin.core import alts, cost, learner, pi2
+from alts_pin.core import alts, learner, pi2
 from alts_pin.core.basis import Basis, uniform_width
 from alts_pin.core.config import Config
 from alts_pin.core.cost import eq31

@@ -31,8 +31,10 @@ def test_every_run_has_its_certificate_in_the_tables(reference_dir):
     for rec in records.values():
         o = rec["optimality"]
         assert set(o) == {
-            "optimum", "basis_term", "bound", "optimizer_gap", "basis_gap", "via_error"
+            "optimum", "basis_term", "bound", "optimizer_gap", "basis_gap", "via_error",
+            "acceleration", "smooth_bound", "smoothness",
         }  # fmt: skip
+        assert o["smoothness"] >= 1 - 1e-9  # nothing through the same points is smoother
         assert o["bound"] <= o["optimum"] <= rec["cost"]["total"] * (1 + 1e-9)
     text = (reference_dir / "table.md").read_text()
     section = text.split("## Distance to the optimum of its basis (certificate)")[1]
