@@ -1,38 +1,43 @@
-"""The kinematic tree of a robot: its chains, the default end-effector frame and planned joints,
-and a description of a URDF's joints, frames and chains (`describe`, `format_description`).
+"""The kinematic tree of a robot: frames by name, its chains, the default end-effector frame and
+planned joints, and which joints can move a frame (`description.py` puts it in words).
 
-The main chain is the one with the most movable joints (mimic joints not counted) that passes
-no finger or gripper joint; ties go to the last in Pinocchio's depth-first order. The default
-frame is a link on the main chain's last joint, named like a tool point if one is (tcp, tool,
-ee, flange, hand, in this order of preference), finger and jaw links excepted; the default
-planned joints are the movable joints from the base to the frame, mimic joints excepted.
+A gripper joint moves nothing but finger and jaw links (by their names, or any link of a joint
+named like a gripper, tool points excepted). The main chain is the one with the most movable
+joints (mimic joints not counted) that passes no gripper joint; ties go to the last in
+Pinocchio's depth-first order. The default frame is a link on the main chain's last joint,
+named like a tool point if one is (tcp, tool, ee, gripper, flange, hand, in this order of
+preference), finger, jaw and sensor links (camera, range, imu, laser, ...) excepted; the
+default planned joints are the movable joints from the base to the frame, mimic joints and
+joints far slower than the rest of the chain (a torso) excepted.
 """
 
 from __future__ import annotations
 
+import math
 import re
+import statistics
 from collections.abc import Collection
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
 import pinocchio as pin
 
-from .errors import RobotError
+from .errors import RobotError, TaskError
 
 if TYPE_CHECKING:  # robot.py imports this module: the types only, no import cycle
-    from .robot import Mimic, Robot
+    from .robot import Robot
 
 __all__ = [
-    "ChainInfo",
-    "FrameInfo",
-    "JointInfo",
-    "RobotInfo",
+    "SLOW_FACTOR",
+    "SlowJoint",
+    "check_moves_frame",
     "default_frame",
-    "describe",
-    "format_description",
     "frame_id_of",
     "frame_kind",
+    "frame_movers",
+    "held_notes",
     "planned_joints",
+    "slow_joints",
 ]
 
 # Words of a hand's or gripper's joints and links (names split at _, digits and camelCase).
@@ -42,14 +47,25 @@ _FINGER_WORDS = frozenset(
 )  # fmt: skip
 # A joint named "gripper" moves a jaw; a link named so is the tool's body, a fine frame.
 _GRIPPER_JOINT_WORDS = _FINGER_WORDS | {"gripper"}
+# Links that carry a sensor, never the default frame where another link is on the chain's end.
+_SENSOR_WORDS = frozenset(
+    "sensor range sonar camera cam imu accelerometer gyro laser lidar optical depth stereo rgb "
+    "kinect xtion realsense".split()
+)
 # Tool-point names, most preferred first.
 _PREFERRED = (
     frozenset({"tcp"}),
     frozenset({"tool"}),
     frozenset({"ee", "eef", "effector", "endeffector"}),
+    frozenset({"gripper"}),
     frozenset({"flange"}),
     frozenset({"hand"}),
 )
+# A link named so is a tool point, never a gripper's moving part.
+_TOOL_WORDS = frozenset().union(*_PREFERRED[:3], _PREFERRED[4])
+#: A joint whose velocity limit is this many times below the median of its chain's (a torso
+#: among arm joints) is held by default.
+SLOW_FACTOR = 10.0
 
 
 def words(name: str) -> set[str]:
@@ -98,12 +114,12 @@ def frame_id_of(model: pin.Model, frame: str, robot: str) -> int:
     )
 
 
-def _links_on(model: pin.Model, joint: int) -> list[str]:
+def links_on(model: pin.Model, joint: int) -> list[str]:
     """Names of the link (BODY) frames that `joint` moves directly, in model order."""
     return [f.name for f in model.frames if f.type == pin.FrameType.BODY and f.parentJoint == joint]
 
 
-def _path(model: pin.Model, joint: int) -> list[int]:
+def path_to(model: pin.Model, joint: int) -> list[int]:
     """Joint ids from the base to `joint` (the universe, 0, left out)."""
     out = []
     while joint > 0:
@@ -112,19 +128,32 @@ def _path(model: pin.Model, joint: int) -> list[int]:
     return out[::-1]
 
 
-def _gripper_joints(model: pin.Model) -> list[bool]:
-    """Per joint id: a finger or gripper joint (by its or its link's name), or after one."""
-    out = [False] * model.njoints
-    for j in range(1, model.njoints):  # Pinocchio orders parents before their children
-        links = _links_on(model, j)
-        named = words(model.names[j]) | (words(links[0]) if links else set())
-        out[j] = out[model.parents[j]] or bool(named & _GRIPPER_JOINT_WORDS)
-    return out
+def _finger_link(link: str, joint: str) -> bool:
+    """A finger or jaw link: named so, or moved by a joint named like a gripper (Z1's
+    `gripperMover` of `jointGripper`), unless it is named like a tool point."""
+    named = words(link)
+    if named & _FINGER_WORDS:
+        return True
+    return bool(words(joint) & _GRIPPER_JOINT_WORDS) and not named & _TOOL_WORDS
+
+
+def gripper_joints(model: pin.Model) -> list[bool]:
+    """Per joint id: a gripper joint, which moves nothing but finger and jaw links (its own
+    and every link after it). A wrist roll that turns the gripper's body is none (SO-100)."""
+    fingers_only = [True] * model.njoints
+    for f in model.frames:
+        if f.type == pin.FrameType.BODY and f.parentJoint > 0:
+            j = f.parentJoint
+            fingers_only[j] &= _finger_link(f.name, model.names[j])
+    for j in range(model.njoints - 1, 0, -1):  # children come after their parents
+        fingers_only[model.parents[j]] &= fingers_only[j]
+    fingers_only[0] = False
+    return fingers_only
 
 
 def main_chain_end(model: pin.Model, mimic: Collection[str] = ()) -> int:
     """Joint id of the main chain's last joint (see the module's docstring)."""
-    gripper = _gripper_joints(model)
+    gripper = gripper_joints(model)
     score = [0] * model.njoints
     for j in range(1, model.njoints):
         score[j] = score[model.parents[j]] + (model.names[j] not in mimic)
@@ -136,195 +165,117 @@ def main_chain_end(model: pin.Model, mimic: Collection[str] = ()) -> int:
 
 def default_frame(model: pin.Model, mimic: Collection[str] = ()) -> str:
     """The default end-effector frame: the tool-point link of the main chain."""
-    return _tool_link(model, main_chain_end(model, mimic))
+    return tool_link(model, main_chain_end(model, mimic))[0]
 
 
-def _tool_link(model: pin.Model, end: int) -> str:
-    """The tool-point link among the links on the chain that ends at joint `end`."""
-    links = _links_on(model, end)
-    kept = [n for n in links if not words(n) & _FINGER_WORDS] or links
+def tool_link(model: pin.Model, end: int) -> tuple[str, tuple[str, ...]]:
+    """The tool-point link among the links on the chain that ends at joint `end`, and the
+    sensor links passed over for it."""
+    links = [n for n in links_on(model, end) if not words(n) & _FINGER_WORDS]
+    links = links or links_on(model, end)
+    sensors = tuple(n for n in links if words(n) & _SENSOR_WORDS)
+    kept = [n for n in links if n not in sensors]
+    passed, kept = (sensors, kept) if kept else ((), links)  # sensors alone: one of them
     for preferred in _PREFERRED:
         named = [n for n in kept if words(n) & preferred]
         if named:
-            return named[-1]
-    return kept[-1]
+            return named[-1], passed
+    return kept[-1], passed
 
 
 def planned_joints(model: pin.Model, frame_id: int, mimic: Collection[str] = ()) -> tuple:
-    """Names of the movable joints from the base to the frame, mimic joints excepted."""
-    path = _path(model, model.frames[frame_id].parentJoint)
-    return tuple(model.names[j] for j in path if model.names[j] not in mimic)
-
-
-# ---- describing a robot --------------------------------------------------------------------
-@dataclass(frozen=True)
-class JointInfo:
-    """One movable joint: kind (revolute, continuous, prismatic), limits, what it follows."""
-
-    name: str
-    kind: str
-    lower: float
-    upper: float
-    velocity: float
-    parent: str | None  # the joint before it (None: attached to the base)
-    mimic: Mimic | None
-    gripper: bool  # a finger or gripper joint, or after one
+    """Names of the movable joints from the base to the frame, mimic joints and slow joints
+    (`slow_joints`: a torso) excepted."""
+    path = path_to(model, model.frames[frame_id].parentJoint)
+    chain = [model.names[j] for j in path if model.names[j] not in mimic]
+    slow = {s.joint for s in slow_joints(model, chain)}
+    return tuple(n for n in chain if n not in slow)
 
 
 @dataclass(frozen=True)
-class FrameInfo:
-    """One Pinocchio frame: its name, kind (link, joint, fixed joint, ...), the joint moving it."""
+class SlowJoint:
+    """A joint held by default: its velocity limit is far below its chain's (a torso)."""
 
-    name: str
-    kind: str
     joint: str
+    velocity: float  # its velocity limit (m/s or rad/s)
+    chain: float  # the median velocity limit of the chain's joints
+    unit: str  # "m" or "rad"
 
 
-@dataclass(frozen=True)
-class ChainInfo:
-    """The joints from the base to a tip; `branch` is the last joint shared with the main one."""
-
-    joints: tuple[str, ...]
-    main: bool
-    branch: str | None
-
-
-@dataclass(frozen=True)
-class RobotInfo:
-    """What `load_robot` made of a URDF, and the defaults a task would use."""
-
-    name: str
-    builtin: str | None
-    urdf: str | None
-    frame: str
-    default_frame: str
-    default_joints: tuple[str, ...]
-    held: tuple[tuple[str, float], ...]  # joints not planned by default, at default_q_fixed
-    joints: tuple[JointInfo, ...]
-    frames: tuple[FrameInfo, ...]
-    chains: tuple[ChainInfo, ...]
-    shared_names: tuple[tuple[str, tuple[str, ...]], ...]  # a name, the kinds of its frames
+def slow_joints(model: pin.Model, chain: Collection[str]) -> tuple[SlowJoint, ...]:
+    """The joints of `chain` whose velocity limit is SLOW_FACTOR times below the median of the
+    chain's given limits (0 or inf: not given)."""
+    ids = [model.getJointId(n) for n in chain]
+    limits = {j: float(model.velocityLimit[model.joints[j].idx_v]) for j in ids}
+    given = sorted(v for v in limits.values() if 0 < v < math.inf)
+    if len(given) < 3:  # no chain to compare with
+        return ()
+    median = float(statistics.median(given))
+    return tuple(
+        SlowJoint(model.names[j], v, median, _unit(model, j))
+        for j, v in limits.items()
+        if 0 < v < median / SLOW_FACTOR
+    )
 
 
-def describe(robot: Robot) -> RobotInfo:
-    """The joints, frames and chains of `robot` and its defaults (frame, planned, held joints)."""
+def _unit(model: pin.Model, joint: int) -> str:
+    return "m" if model.joints[joint].shortname().startswith("JointModelP") else "rad"
+
+
+def frame_movers(robot: Robot) -> tuple[str, ...]:
+    """The joints that can move the robot's frame: those on the chain from the base to it,
+    with the master of each mimic joint there in its place."""
     model = robot.model
-    mimic = {m.joint: m for m in robot.mimic}
-    end = main_chain_end(model, mimic)  # the main chain, searched once for the frame and chains
-    gripper = _gripper_joints(model)
-    joints = tuple(
-        JointInfo(
-            name=model.names[j],
-            kind=_kind(robot, j - 1),
-            lower=float(robot.lower[j - 1]),
-            upper=float(robot.upper[j - 1]),
-            velocity=float(robot.velocity_limit[j - 1]),
-            parent=model.names[model.parents[j]] if model.parents[j] > 0 else None,
-            mimic=mimic.get(model.names[j]),
-            gripper=gripper[j],
-        )
-        for j in range(1, model.njoints)
-    )
-    frames = tuple(
-        FrameInfo(f.name, frame_kind(f), model.names[f.parentJoint]) for f in model.frames
-    )
-    kinds: dict[str, list[str]] = {}
-    for f in frames:
-        kinds.setdefault(f.name, []).append(f.kind)
-    q_fixed = robot.default_q_fixed()
-    held = tuple(
-        (n, float(q_fixed[k]))
-        for k, n in enumerate(robot.joint_names)
-        if n not in robot.default_joints
-    )
-    return RobotInfo(
-        name=robot.name,
-        builtin=robot.builtin,
-        urdf=None if robot.urdf_path is None else str(robot.urdf_path),
-        frame=robot.frame,
-        default_frame=_tool_link(model, end),
-        default_joints=robot.default_joints,
-        held=held,
-        joints=joints,
-        frames=frames,
-        chains=_chains(model, end),
-        shared_names=tuple((n, tuple(k)) for n, k in kinds.items() if len(k) > 1),
+    masters = {m.joint: m.master for m in robot.mimic}
+    path = path_to(model, model.frames[robot.frame_id].parentJoint)
+    return tuple(dict.fromkeys(masters.get(model.names[j], model.names[j]) for j in path))
+
+
+def check_moves_frame(robot: Robot, joints: Collection[str]) -> None:
+    """TaskError naming the planned joints that cannot move the robot's frame."""
+    movers = frame_movers(robot)
+    bad = [j for j in joints if j not in movers]
+    if not bad:
+        return
+    one = len(bad) == 1
+    raise TaskError(
+        f"{robot.name}: joint{'' if one else 's'} {', '.join(bad)} cannot move the frame "
+        f"{robot.frame} ({'it is' if one else 'they are'} not on the chain from the base to "
+        f"it: {', '.join(movers) or 'none'}); plan joints of that chain, or choose a frame "
+        f"{'it moves' if one else 'they move'} (--frame, load_robot(frame=...))"
     )
 
 
-def _kind(robot: Robot, k: int) -> str:
-    if robot.continuous[k]:
-        return "continuous"
-    return "revolute" if robot.revolute[k] else "prismatic"
-
-
-def _chains(model: pin.Model, main_end: int) -> tuple[ChainInfo, ...]:
-    """The main chain, then one chain per other tip (a joint without children)."""
-    main = _path(model, main_end)
-    has_child = {model.parents[j] for j in range(1, model.njoints)}
-    out = [ChainInfo(tuple(model.names[j] for j in main), True, None)]
-    for tip in range(1, model.njoints):
-        if tip in has_child or tip == main_end:
+def held_notes(robot: Robot, joints: Collection[str]) -> list[str]:
+    """A line for each joint on the chain to the robot's frame that `joints` leave out because
+    it is slow (`slow_joints`), saying how to plan it."""
+    model = robot.model
+    followers = {m.joint for m in robot.mimic}
+    path = path_to(model, model.frames[robot.frame_id].parentJoint)
+    chain = [model.names[j] for j in path if model.names[j] not in followers]
+    out = []
+    for s in slow_joints(model, chain):
+        if s.joint in joints:
             continue
-        path = _path(model, tip)
-        shared = [j for j in path if j in main]
+        with_it = ",".join(n for n in chain if n in joints or n == s.joint)
         out.append(
-            ChainInfo(
-                tuple(model.names[j] for j in path),
-                False,
-                model.names[shared[-1]] if shared else None,
-            )
+            f"{s.joint} is held: its velocity limit, {s.velocity:.3g} {s.unit}/s, is "
+            f"{s.chain / s.velocity:.0f}x below the median of its chain's ({s.chain:.3g}); to "
+            f"plan it, name it: --joints {with_it} (make_task(..., joints=...))"
         )
-    return tuple(out)
+    return out
 
 
-def format_description(info: RobotInfo) -> str:
-    """`describe`'s answer as text: joints, chains, link frames per joint, the defaults."""
-    where = f"built-in robot {info.builtin}" if info.builtin else "a user's URDF"
-    lines = [f"{info.name} ({where}{f', {info.urdf}' if info.urdf else ''})"]
-    lines.append(f"joints ({len(info.joints)}): kind, limits, velocity limit")
-    width = max(len(j.name) for j in info.joints)
-    for j in info.joints:
-        unit = "m" if j.kind == "prismatic" else "rad"
-        limits = "unbounded" if j.kind == "continuous" else f"[{j.lower:.4g}, {j.upper:.4g}] {unit}"
-        notes = []
-        if j.mimic is not None:
-            notes.append(f"mimics {j.mimic.master} (× {j.mimic.multiplier:g} + {j.mimic.offset:g})")
-        if j.gripper:
-            notes.append("gripper")
-        extra = f"  ({'; '.join(notes)})" if notes else ""
-        lines.append(
-            f"  {j.name:<{width}}  {j.kind:<10}  {limits:<24}  {j.velocity:.4g} {unit}/s{extra}"
-        )
-    lines.append("chains from the base (* = the main chain):")
-    for c in info.chains:
-        if c.main:
-            lines.append(f"  * {', '.join(c.joints)}")
-            continue
-        rest = c.joints[c.joints.index(c.branch) + 1 :] if c.branch else c.joints
-        start = f"after {c.branch}" if c.branch else "from the base"
-        lines.append(f"    {start}: {', '.join(rest)}")
-    lines.append("link frames, by the joint that moves them:")
-    by_joint: dict[str, list[str]] = {}
-    for f in info.frames:
-        if f.kind == "link":
-            by_joint.setdefault(f.joint, []).append(f.name)
-    for joint, names in by_joint.items():
-        lines.append(f"  {joint}: {', '.join(names)}")
-    for name, kinds in info.shared_names:
-        lines.append(
-            f"frame name {name!r} is shared by a {' and a '.join(kinds)}: it means the link"
-        )
-    chosen = "" if info.frame == info.default_frame else f" (loaded with frame {info.frame})"
-    lines.append(f"default frame: {info.default_frame}{chosen}")
-    lines.append(
-        f"planned joints by default ({len(info.default_joints)}): {', '.join(info.default_joints)}"
-    )
-    if info.held:
-        mimic = {j.name: j.mimic for j in info.joints if j.mimic is not None}
-        held = [
-            f"{n} = {v:.4g}" + (f" (follows {mimic[n].master})" if n in mimic else "")
-            for n, v in info.held
-        ]
-        lines.append(f"held (q_fixed): {', '.join(held)}")
-    return "\n".join(lines)
+_MOVED = ("describe", "format_description", "RobotInfo", "JointInfo", "FrameInfo", "ChainInfo")
+
+
+_MOVED = ("describe", "format_description", "RobotInfo", "JointInfo", "FrameInfo", "ChainInfo")
+
+
+def __getattr__(name: str) -> object:
+    """`describe` and its types, moved to `description.py`: old imports keep working."""
+    if name in _MOVED:
+        from . import description
+
+        return getattr(description, name)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

@@ -16,6 +16,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from .chains import check_moves_frame
 from .errors import IKError, TaskError
 from .robot import Robot
 from .urdf import load_robot
@@ -110,6 +111,7 @@ class Task:
             raise TaskError(f"planned joints repeat a name: {', '.join(joints)}")
         idx = r.joint_indices(joints)  # TaskError on an unknown name
         r.check_plannable(joints)
+        check_moves_frame(r, joints)
         object.__setattr__(self, "joints", joints)
         lo, hi = r.lower[idx], r.upper[idx]
 
@@ -386,6 +388,7 @@ def make_task(
     joints = tuple(robot.default_joints if joints is None else joints)
     robot.joint_indices(joints)  # unknown names fail here, before any IK
     robot.check_plannable(joints)
+    check_moves_frame(robot, joints)
     qf = robot.default_q_fixed() if q_fixed is None else _posture(robot, q_fixed, "q_fixed")
     rng = np.random.default_rng(0) if rng is None else rng
 

@@ -294,7 +294,8 @@ def test_continuous_joints_off_the_chain_are_held():
     tiago = load_robot(erd_urdf_path("tiago"))
     wheels = ["wheel_left_joint", "wheel_right_joint"]
     assert tiago.continuous[tiago.joint_indices(wheels)].all()
-    assert tiago.default_joints[0] == "torso_lift_joint" and len(tiago.default_joints) == 8
+    # the 7 arm joints; the torso (0.07 m/s, far slower than the arm) is held too (chains.py)
+    assert tiago.default_joints == tuple(f"arm_{k}_joint" for k in range(1, 8))
     assert not set(wheels) & set(tiago.default_joints)
     assert tiago.frame == "hand_tool_link"
 

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import argparse
 
-from ..chains import describe, format_description
+from ..description import describe, format_description
 from ..urdf import KNOWN_ROBOTS, load_robot
 from ..urdfgen import write_robots
 from .common import UsageError, add_package_dir
