@@ -1,6 +1,7 @@
 """What makes a plan safe to send to an arm, checked around planning: a time grid the integrator
 can follow (refused up front), a trajectory that did not diverge (an error), vias passed within
-a tolerance and limits held (warnings, and `Result.ok`)."""
+a tolerance, every limit held and every moving joint's speed checked against a known limit
+(warnings, and `Result.ok`)."""
 
 from __future__ import annotations
 
@@ -8,7 +9,7 @@ import numpy as np
 
 from .core.dmp import DMP
 from .errors import PlanError, TaskError
-from .limits import LimitCheck, check_limits
+from .limits import JointLimits, LimitCheck, check_limits
 from .result import Errors, JointLimitsEntry, Limits
 from .tasks import Task
 
@@ -92,27 +93,32 @@ def verdict(
     errors: Errors,
     acceleration_limit: object = None,
     via_tolerance: tuple[float, float] = VIA_TOLERANCE,
+    velocity_limit: object = None,
 ) -> tuple[Limits, bool, list[str]]:
-    """The limit check, whether the plan is ok (limits held, every via within tolerance), and a
-    warning for each violated joint and each missed via."""
+    """The limit check, whether the plan is ok (every limit held, every moving joint's speed
+    checked, every via within tolerance), and a warning for each exceeded limit of each joint,
+    each unverified joint and each missed via."""
     tol_rad, tol_mm = _tolerance(via_tolerance)
     check = check_limits(
-        task.robot, task.joints, t, q, qd, qdd, task.q_fixed, acceleration_limit=acceleration_limit
+        task.robot,
+        task.joints,
+        t,
+        q,
+        qd,
+        qdd,
+        task.q_fixed,
+        acceleration_limit=acceleration_limit,
+        velocity_limit=velocity_limit,
     )
-    warnings = [_limit_warning(j) for j in check.violations]
-    unchecked = [
-        f"joint {j.joint} has no velocity limit in the URDF (velocity 0 or missing): its "
-        "velocity was not checked"
-        for j in check.joints
-        if j.velocity_limit is None and j.joint in task.joints
-    ]
+    warnings = [line for j in check.violations for line in _limit_warnings(j)]
+    warnings += [_unverified_warning(j) for j in check.unverified]
     for v in errors.vias:
         if v.joint_rad > tol_rad or v.cartesian_mm > tol_mm:
             warnings.append(
                 f"via at {v.t:g} s missed by {v.joint_rad:.2e} rad / {v.cartesian_mm:.2f} mm "
                 f"(tolerance {tol_rad:g} rad / {tol_mm:g} mm)"
             )
-    return _limits_part(check), not warnings, warnings + unchecked
+    return _limits_part(check), not warnings, warnings
 
 
 def _tolerance(via_tolerance: object) -> tuple[float, float]:
@@ -127,19 +133,34 @@ def _tolerance(via_tolerance: object) -> tuple[float, float]:
     return rad, mm
 
 
-def _limit_warning(j) -> str:
-    if j.worst == "position":
-        what = (
-            f"position range [{j.q_min:.4g}, {j.q_max:.4g}] leaves [{j.lower:.4g}, {j.upper:.4g}]"
-        )
-    elif j.worst == "velocity":
-        what = (
-            f"|velocity| {j.peak_velocity:.4g} is {j.ratio:.2f}x its limit {j.velocity_limit:.4g}"
-        )
-    else:
-        peak, limit = j.peak_acceleration, j.acceleration_limit
-        what = f"|acceleration| {peak:.4g} is {j.ratio:.2f}x the limit {limit:.4g}"
-    return f"joint {j.joint}: {what} (worst at t = {j.t:.2f} s)"
+def _limit_warnings(j: JointLimits) -> list[str]:
+    """One line per limit the joint exceeds, position, velocity and acceleration alike."""
+    out = []
+    for kind in j.exceeded:
+        if kind == "position":
+            over = max(j.lower - j.q_min, j.q_max - j.upper)
+            what = (
+                f"position range [{j.q_min:.4g}, {j.q_max:.4g}] leaves [{j.lower:.4g}, "
+                f"{j.upper:.4g}] by {over:.3g}"
+            )
+        elif kind == "velocity":
+            what = (
+                f"|velocity| {j.peak_velocity:.4g} is {j.ratio_of(kind):.2f}x its limit "
+                f"{j.velocity_limit:.4g}"
+            )
+        else:
+            peak, limit = j.peak_acceleration, j.acceleration_limit
+            what = f"|acceleration| {peak:.4g} is {j.ratio_of(kind):.2f}x the limit {limit:.4g}"
+        out.append(f"joint {j.joint}: {what} (worst at t = {j.time_of(kind):.2f} s)")
+    return out
+
+
+def _unverified_warning(j: JointLimits) -> str:
+    return (
+        f"joint {j.joint} is unverified: it has no velocity limit in the URDF (velocity 0 or "
+        f"missing) and none was given, so its |velocity| {j.peak_velocity:.4g} was not checked; "
+        "give one with --velocity-limit (plan(..., velocity_limit=...))"
+    )
 
 
 def _limits_part(check: LimitCheck) -> Limits:

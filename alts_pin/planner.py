@@ -100,6 +100,7 @@ def plan(
     demo: tuple[np.ndarray, np.ndarray] | None = None,
     *,
     acceleration_limit: float | list[float] | None = None,
+    velocity_limit: float | list[float] | None = None,
     via_tolerance: tuple[float, float] = checks.VIA_TOLERANCE,
     progress: Callable[[int, int], None] | None = None,
     profile: str | None = None,
@@ -111,8 +112,9 @@ def plan(
     start to goal over the task duration. The same seed gives bitwise the same result. Every
     result carries its certificate (`Result.optimality`), computed after the plan's timing, and
     its safety verdict: `Result.limits` (velocity and position limits of the URDF, accelerations
-    against `acceleration_limit`) and `Result.ok` (limits held, every via within
-    `via_tolerance` = (rad, mm)); what fails is also a line of `Result.warnings`. Nothing is
+    against `acceleration_limit`, velocities also against `velocity_limit`) and `Result.ok`
+    (limits held, every moving joint's velocity limit known, every via within `via_tolerance`
+    = (rad, mm)); what fails is also a line of `Result.warnings`. Nothing is
     raised for those: the caller decides (the CLI's --strict exits 3). `progress(u, U)` is
     called before each PI² update u of U (the CLI's progress bar). `profile` names a set of
     options (`core.config.PROFILES`: "paper" is the paper's protocol) that `options` override.
@@ -142,7 +144,15 @@ def plan(
         optimality = certificate(dmp, problem, out)  # timed apart: not part of plan_s
     res = _result(task, method, seed, config, dmp, out, demo_q, plan_s, warnings, optimality)
     res.limits, res.ok, unsafe = checks.verdict(
-        task, res.t, res.q, res.qd, res.qdd, res.errors, acceleration_limit, via_tolerance
+        task,
+        res.t,
+        res.q,
+        res.qd,
+        res.qdd,
+        res.errors,
+        acceleration_limit,
+        via_tolerance,
+        velocity_limit,
     )
     res.warnings.extend(unsafe)
     return res

@@ -44,6 +44,7 @@ def test_the_panda_default_plans(capfd):
     argv = ["plan", "--urdf", erd_urdf_path("panda"), *points, "--via", "2"]
     code, out, err = _run(capfd, *argv, "--method", "ilwr-exact", "--strict")
     assert code == 0 and "warning" not in err and "planned joints: panda_joint1," in out
+    assert "verdict: ok: 7 joints within position and velocity limits, every via passed" in out
 
 
 def test_baxters_default_frame_is_its_gripper_not_its_range_sensor(erd, capfd):

@@ -1,5 +1,5 @@
 """What the sub-commands share: the one-line usage error, common options, the result summary
-and the viewer hand-off."""
+and its verdict, and the viewer hand-off."""
 
 from __future__ import annotations
 
@@ -11,7 +11,8 @@ from ..errors import ConfigError
 from ..paper.tables import percent
 from ..planner import METHODS, Method
 from ..result import Result
-from .base import UsageError
+from ..result.verdict import passed, summary
+from .base import PROG, UsageError
 
 
 def add_view_options(parser: argparse.ArgumentParser) -> None:
@@ -59,7 +60,8 @@ def planner_options(args: argparse.Namespace) -> dict:
 
 
 def print_result(r: Result) -> None:
-    """A short summary: method, updates, basis changes, cost terms, certificate, errors, time."""
+    """A short summary: method, updates, basis changes, cost terms, certificate, errors, time,
+    and the verdict (its warnings: `say_verdict`)."""
     method = METHODS.get(r.method)
     print(f"\n{r.method}, seed {r.seed}: {_progress(r, method)}{_took(r)}")
     terms = "  ".join(f"{k} {v:.3e}" for k, v in r.cost.terms.items())
@@ -70,6 +72,19 @@ def print_result(r: Result) -> None:
         print(f"via at {v.t:.2f} s: {v.joint_rad:.2e} rad, {v.cartesian_mm:.3f} mm")
     e = r.errors
     print(f"goal: {e.goal_rad:.2e} rad, |qd| {e.goal_velocity:.2e} rad/s, {e.goal_mm:.3f} mm")
+    print(f"verdict: {summary(r)}")
+
+
+def say_verdict(r: Result, strict: bool) -> int:
+    """Print the result's warnings on stderr; with `strict`, 3 (and why) unless it passed."""
+    for text in r.warnings:
+        print(f"{PROG}: warning: {text}", file=sys.stderr)
+    state = passed(r)
+    if not strict or state:
+        return 0
+    why = "is not safe to run as it is" if state is False else "holds no verdict to check"
+    print(f"{PROG}: error: the plan {why} (--strict)", file=sys.stderr)
+    return 3
 
 
 def _progress(r: Result, method: Method | None) -> str:

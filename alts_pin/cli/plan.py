@@ -134,12 +134,19 @@ def _add_planner_options(pl: argparse.ArgumentParser) -> None:
     s.add_argument(
         "--strict",
         action="store_true",
-        help="exit 3 when a limit is exceeded or a via missed (the files are still written)",
+        help="exit 3 when a limit is exceeded, a moving joint has no known velocity limit "
+        "(unverified) or a via is missed (the files are still written)",
     )
     s.add_argument(
         "--acceleration-limit",
         metavar="A|A1,..,AD",
         help="check |q̈| against this (rad/s² or m/s²; one value, or one per planned joint)",
+    )
+    s.add_argument(
+        "--velocity-limit",
+        metavar="V|V1,..,VD",
+        help="check |q̇| against this too (rad/s or m/s; one value, or one per planned joint): "
+        "it tightens the URDF's limits and stands in where the URDF has none",
     )
     s.add_argument(
         "--via-tolerance",
@@ -174,6 +181,7 @@ def run(args: argparse.Namespace) -> int:
             seed=args.seed,
             demo=demo,
             acceleration_limit=_optional_values(args.acceleration_limit, "--acceleration-limit"),
+            velocity_limit=_optional_values(args.velocity_limit, "--velocity-limit"),
             via_tolerance=tuple(_parse_values(args.via_tolerance, "--via-tolerance")),
             progress=progress,
             **options,

@@ -1,4 +1,5 @@
-"""`alts-pin show`: replay a saved result (summary, --html, --view)."""
+"""`alts-pin show`: replay a saved result (summary, verdict and warnings, --strict, --html,
+--view)."""
 
 from __future__ import annotations
 
@@ -9,7 +10,7 @@ from pathlib import Path
 from ..files import sha256_of
 from ..result import Result
 from .base import PROG
-from .common import add_package_dir, add_view_options, print_result, view
+from .common import add_package_dir, add_view_options, print_result, say_verdict, view
 
 
 def add_parser(sub: argparse._SubParsersAction) -> None:
@@ -19,6 +20,12 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
         description="Replay a result written by `alts-pin plan --json`.",
     )
     sh.add_argument("result", metavar="RESULT.json", help="a result written by plan --json")
+    sh.add_argument(
+        "--strict",
+        action="store_true",
+        help="exit 3 unless the plan passed its checks: every limit held, every moving joint's "
+        "velocity limit known, every via passed (as plan --strict)",
+    )
     add_package_dir(sh)
     add_view_options(sh)
     sh.set_defaults(func=run)
@@ -28,13 +35,14 @@ def run(args: argparse.Namespace) -> int:
     result = Result.from_json(args.result)
     print_result(result)
     _say_if_the_urdf_changed(result)
+    code = say_verdict(result, args.strict)  # before a live viewer, which runs until Ctrl-C
     if not (args.html or args.view):
         print("(add --html PATH to write an animation, or --view for a live viewer)")
-        return 0
+        return code
     from .. import viz  # the viewer is an optional face: import it only when asked for
 
-    robot = viz.robot_of(result, package_dirs=args.package_dir)
-    return view(result, args, robot)
+    view(result, args, viz.robot_of(result, package_dirs=args.package_dir))
+    return code
 
 
 def _say_if_the_urdf_changed(result: Result) -> None:

@@ -153,10 +153,9 @@ class Reader:
         for k, j in enumerate(self.items(d["joints"], "limits.joints")):
             w = f"limits.joints[{k}]"
             j = self.obj(j, w, _LIMIT_FIELDS)
+            present = (*_LIMIT_FIELDS, *(n for n in _LIMIT_TIMES if n in j))
             out.append(
-                JointLimitsEntry(
-                    **{n: self.limit_field(n, j[n], f"{w}.{n}") for n in _LIMIT_FIELDS}
-                )
+                JointLimitsEntry(**{n: self.limit_field(n, j[n], f"{w}.{n}") for n in present})
             )
         return Limits(self.typed(d["ok"], bool, "limits.ok"), tuple(out))
 
@@ -165,6 +164,8 @@ class Reader:
             return self.typed(v, str, where)
         if v is None and name in ("lower", "upper", "velocity_limit", "acceleration_limit"):
             return None  # not given, or unbounded (a continuous joint)
+        if v is None and name in _LIMIT_TIMES:
+            return None  # that limit is not given
         return self.num(v, where)
 
     def result(self, d: object) -> Result:
@@ -221,7 +222,9 @@ class Reader:
         )
 
 
-_LIMIT_FIELDS = tuple(f.name for f in fields(JointLimitsEntry))
+# Each limit's time of peak, added later: optional (files written before lack them).
+_LIMIT_TIMES = ("position_t", "velocity_t", "acceleration_t")
+_LIMIT_FIELDS = tuple(f.name for f in fields(JointLimitsEntry) if f.name not in _LIMIT_TIMES)
 
 # Fields a result file must have; the others were added later and have defaults.
 _REQUIRED = frozenset(

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import html
 import json
 import os
 from dataclasses import dataclass, field, fields
@@ -22,6 +23,7 @@ from .parts import (
     ViaPoint,
     _plain,
 )
+from .verdict import html as verdict_html
 
 _ARRAYS = ("t", "q", "qd", "qdd", "start", "goal", "ee_path", "demo", "q_initial")
 
@@ -75,19 +77,13 @@ class Result:
         return {f.name: _plain(getattr(self, f.name)) for f in fields(self)}
 
     def _repr_html_(self) -> str:
-        """What a notebook shows for a result: the verdict first, then cost and errors."""
-        verdict = {True: "ok", False: "NOT OK", None: "not checked"}[self.ok]
-        bad = [j for j in (self.limits.joints if self.limits else ()) if not j.ok]
-        lines = [
-            f"<b>{self.method}</b> on {self.robot}, seed {self.seed}: <b>{verdict}</b>",
-            f"cost {self.cost.total:.4e}; vias "
-            + ", ".join(
-                f"{v.joint_rad:.1e} rad / {v.cartesian_mm:.2f} mm" for v in self.errors.vias
-            ),
-            *(f"limit: {j.joint} {j.worst} {j.ratio:.2f}× at {j.t:.2f} s" for j in bad),
-            *(f"warning: {w}" for w in self.warnings),
-        ]
-        return "<br>".join(lines)
+        """What a notebook shows for a result: the verdict and every warning first, then cost
+        and errors."""
+        title = f"<b>{html.escape(self.method)}</b> on {html.escape(self.robot)}, seed {self.seed}"
+        vias = ", ".join(
+            f"{v.joint_rad:.1e} rad / {v.cartesian_mm:.2f} mm" for v in self.errors.vias
+        )
+        return f"{title}{verdict_html(self)}cost {self.cost.total:.4e}; vias {vias}"
 
     def to_json(self, path: str | os.PathLike) -> Path:
         """Write the result as JSON, whole or not at all (`files.write_atomic`)."""

@@ -19,6 +19,7 @@ import meshcat
 
 from ..errors import AltsPinError
 from .camera import three
+from .verdict import box as verdict_box
 
 if TYPE_CHECKING:
     from .scene import Scene
@@ -37,6 +38,7 @@ body {{ margin: 0; }}
 <body>
 <div id="meshcat-pane"></div>
 <div id="alts-pin-caption">{caption}</div>
+{verdict}
 <script>
 {main_js}
 </script>
@@ -94,6 +96,7 @@ def render(scene: Scene, time: float | None, hide: tuple[str, ...]) -> str:
     return _PAGE.format(
         title=html.escape(f"alts-pin: {r.robot} ({r.method}, seed {r.seed})"),
         caption=html.escape(caption),
+        verdict=verdict_box(r),
         main_js=_MAIN_JS.read_text(encoding="utf-8"),
         commands=json.dumps(
             [base64.b64encode(c).decode("ascii") for c in scene._recorder.commands()]
