@@ -269,9 +269,6 @@ def held_notes(robot: Robot, joints: Collection[str]) -> list[str]:
 _MOVED = ("describe", "format_description", "RobotInfo", "JointInfo", "FrameInfo", "ChainInfo")
 
 
-_MOVED = ("describe", "format_description", "RobotInfo", "JointInfo", "FrameInfo", "ChainInfo")
-
-
 def __getattr__(name: str) -> object:
     """`describe` and its types, moved to `description.py`: old imports keep working."""
     if name in _MOVED:
