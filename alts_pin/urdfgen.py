@@ -53,12 +53,18 @@ def _inertial(mass: float, com: tuple[float, float, float], size: float) -> list
 
 
 def _visual(geometry: str, xyz: tuple[float, float, float], material: str, rpy=(0, 0, 0)):
+    """A visual shape and the same shape as collision geometry (what the exact check reads)."""
+    origin = f'      <origin xyz="{_vec(*xyz)}" rpy="{_vec(*rpy)}"/>'
     return [
         "    <visual>",
-        f'      <origin xyz="{_vec(*xyz)}" rpy="{_vec(*rpy)}"/>',
+        origin,
         f"      <geometry>{geometry}</geometry>",
         f'      <material name="{material}"/>',
         "    </visual>",
+        "    <collision>",
+        origin,
+        f"      <geometry>{geometry}</geometry>",
+        "    </collision>",
     ]
 
 

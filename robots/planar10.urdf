@@ -11,6 +11,10 @@
       <geometry><cylinder radius="0.02" length="0.01"/></geometry>
       <material name="grey"/>
     </visual>
+    <collision>
+      <origin xyz="0 0 -0.01" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.02" length="0.01"/></geometry>
+    </collision>
     <inertial>
       <origin xyz="0 0 -0.01" rpy="0 0 0"/>
       <mass value="1"/>
@@ -30,11 +34,19 @@
       <geometry><cylinder radius="0.0080000000000000002" length="0.012"/></geometry>
       <material name="grey"/>
     </visual>
+    <collision>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.0080000000000000002" length="0.012"/></geometry>
+    </collision>
     <visual>
       <origin xyz="0.050000000000000003 0 0" rpy="0 0 0"/>
       <geometry><box size="0.10000000000000001 0.01 0.0050000000000000001"/></geometry>
       <material name="blue"/>
     </visual>
+    <collision>
+      <origin xyz="0.050000000000000003 0 0" rpy="0 0 0"/>
+      <geometry><box size="0.10000000000000001 0.01 0.0050000000000000001"/></geometry>
+    </collision>
     <inertial>
       <origin xyz="0.050000000000000003 0 0" rpy="0 0 0"/>
       <mass value="0.10000000000000001"/>
@@ -54,11 +66,19 @@
       <geometry><cylinder radius="0.0080000000000000002" length="0.012"/></geometry>
       <material name="grey"/>
     </visual>
+    <collision>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.0080000000000000002" length="0.012"/></geometry>
+    </collision>
     <visual>
       <origin xyz="0.050000000000000003 0 0" rpy="0 0 0"/>
       <geometry><box size="0.10000000000000001 0.01 0.0050000000000000001"/></geometry>
       <material name="orange"/>
     </visual>
+    <collision>
+      <origin xyz="0.050000000000000003 0 0" rpy="0 0 0"/>
+      <geometry><box size="0.10000000000000001 0.01 0.0050000000000000001"/></geometry>
+    </collision>
     <inertial>
       <origin xyz="0.050000000000000003 0 0" rpy="0 0 0"/>
       <mass value="0.10000000000000001"/>
@@ -78,11 +98,19 @@
       <geometry><cylinder radius="0.0080000000000000002" length="0.012"/></geometry>
       <material name="grey"/>
     </visual>
+    <collision>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.0080000000000000002" length="0.012"/></geometry>
+    </collision>
     <visual>
       <origin xyz="0.050000000000000003 0 0" rpy="0 0 0"/>
       <geometry><box size="0.10000000000000001 0.01 0.0050000000000000001"/></geometry>
       <material name="blue"/>
     </visual>
+    <collision>
+      <origin xyz="0.050000000000000003 0 0" rpy="0 0 0"/>
+      <geometry><box size="0.10000000000000001 0.01 0.0050000000000000001"/></geometry>
+    </collision>
     <inertial>
       <origin xyz="0.050000000000000003 0 0" rpy="0 0 0"/>
       <mass value="0.10000000000000001"/>
@@ -102,11 +130,19 @@
       <geometry><cylinder radius="0.0080000000000000002" length="0.012"/></geometry>
       <material name="grey"/>
     </visual>
+    <collision>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.0080000000000000002" length="0.012"/></geometry>
+    </collision>
     <visual>
       <origin xyz="0.050000000000000003 0 0" rpy="0 0 0"/>
       <geometry><box size="0.10000000000000001 0.01 0.0050000000000000001"/></geometry>
       <material name="orange"/>
     </visual>
+    <collision>
+      <origin xyz="0.050000000000000003 0 0" rpy="0 0 0"/>
+      <geometry><box size="0.10000000000000001 0.01 0.0050000000000000001"/></geometry>
+    </collision>
     <inertial>
       <origin xyz="0.050000000000000003 0 0" rpy="0 0 0"/>
       <mass value="0.10000000000000001"/>
@@ -126,11 +162,19 @@
       <geometry><cylinder radius="0.0080000000000000002" length="0.012"/></geometry>
       <material name="grey"/>
     </visual>
+    <collision>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.0080000000000000002" length="0.012"/></geometry>
+    </collision>
     <visual>
       <origin xyz="0.050000000000000003 0 0" rpy="0 0 0"/>
       <geometry><box size="0.10000000000000001 0.01 0.0050000000000000001"/></geometry>
       <material name="blue"/>
     </visual>
+    <collision>
+      <origin xyz="0.050000000000000003 0 0" rpy="0 0 0"/>
+      <geometry><box size="0.10000000000000001 0.01 0.0050000000000000001"/></geometry>
+    </collision>
     <inertial>
       <origin xyz="0.050000000000000003 0 0" rpy="0 0 0"/>
       <mass value="0.10000000000000001"/>
@@ -150,11 +194,19 @@
       <geometry><cylinder radius="0.0080000000000000002" length="0.012"/></geometry>
       <material name="grey"/>
     </visual>
+    <collision>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.0080000000000000002" length="0.012"/></geometry>
+    </collision>
     <visual>
       <origin xyz="0.050000000000000003 0 0" rpy="0 0 0"/>
       <geometry><box size="0.10000000000000001 0.01 0.0050000000000000001"/></geometry>
       <material name="orange"/>
     </visual>
+    <collision>
+      <origin xyz="0.050000000000000003 0 0" rpy="0 0 0"/>
+      <geometry><box size="0.10000000000000001 0.01 0.0050000000000000001"/></geometry>
+    </collision>
     <inertial>
       <origin xyz="0.050000000000000003 0 0" rpy="0 0 0"/>
       <mass value="0.10000000000000001"/>
@@ -174,11 +226,19 @@
       <geometry><cylinder radius="0.0080000000000000002" length="0.012"/></geometry>
       <material name="grey"/>
     </visual>
+    <collision>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.0080000000000000002" length="0.012"/></geometry>
+    </collision>
     <visual>
       <origin xyz="0.050000000000000003 0 0" rpy="0 0 0"/>
       <geometry><box size="0.10000000000000001 0.01 0.0050000000000000001"/></geometry>
       <material name="blue"/>
     </visual>
+    <collision>
+      <origin xyz="0.050000000000000003 0 0" rpy="0 0 0"/>
+      <geometry><box size="0.10000000000000001 0.01 0.0050000000000000001"/></geometry>
+    </collision>
     <inertial>
       <origin xyz="0.050000000000000003 0 0" rpy="0 0 0"/>
       <mass value="0.10000000000000001"/>
@@ -198,11 +258,19 @@
       <geometry><cylinder radius="0.0080000000000000002" length="0.012"/></geometry>
       <material name="grey"/>
     </visual>
+    <collision>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.0080000000000000002" length="0.012"/></geometry>
+    </collision>
     <visual>
       <origin xyz="0.050000000000000003 0 0" rpy="0 0 0"/>
       <geometry><box size="0.10000000000000001 0.01 0.0050000000000000001"/></geometry>
       <material name="orange"/>
     </visual>
+    <collision>
+      <origin xyz="0.050000000000000003 0 0" rpy="0 0 0"/>
+      <geometry><box size="0.10000000000000001 0.01 0.0050000000000000001"/></geometry>
+    </collision>
     <inertial>
       <origin xyz="0.050000000000000003 0 0" rpy="0 0 0"/>
       <mass value="0.10000000000000001"/>
@@ -222,11 +290,19 @@
       <geometry><cylinder radius="0.0080000000000000002" length="0.012"/></geometry>
       <material name="grey"/>
     </visual>
+    <collision>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.0080000000000000002" length="0.012"/></geometry>
+    </collision>
     <visual>
       <origin xyz="0.050000000000000003 0 0" rpy="0 0 0"/>
       <geometry><box size="0.10000000000000001 0.01 0.0050000000000000001"/></geometry>
       <material name="blue"/>
     </visual>
+    <collision>
+      <origin xyz="0.050000000000000003 0 0" rpy="0 0 0"/>
+      <geometry><box size="0.10000000000000001 0.01 0.0050000000000000001"/></geometry>
+    </collision>
     <inertial>
       <origin xyz="0.050000000000000003 0 0" rpy="0 0 0"/>
       <mass value="0.10000000000000001"/>
@@ -246,11 +322,19 @@
       <geometry><cylinder radius="0.0080000000000000002" length="0.012"/></geometry>
       <material name="grey"/>
     </visual>
+    <collision>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.0080000000000000002" length="0.012"/></geometry>
+    </collision>
     <visual>
       <origin xyz="0.050000000000000003 0 0" rpy="0 0 0"/>
       <geometry><box size="0.10000000000000001 0.01 0.0050000000000000001"/></geometry>
       <material name="orange"/>
     </visual>
+    <collision>
+      <origin xyz="0.050000000000000003 0 0" rpy="0 0 0"/>
+      <geometry><box size="0.10000000000000001 0.01 0.0050000000000000001"/></geometry>
+    </collision>
     <inertial>
       <origin xyz="0.050000000000000003 0 0" rpy="0 0 0"/>
       <mass value="0.10000000000000001"/>
@@ -268,5 +352,9 @@
       <geometry><sphere radius="0.008"/></geometry>
       <material name="red"/>
     </visual>
+    <collision>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><sphere radius="0.008"/></geometry>
+    </collision>
   </link>
 </robot>

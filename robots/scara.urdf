@@ -11,6 +11,10 @@
       <geometry><cylinder radius="0.029999999999999999" length="0.10000000000000001"/></geometry>
       <material name="grey"/>
     </visual>
+    <collision>
+      <origin xyz="0 0 0.050000000000000003" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.029999999999999999" length="0.10000000000000001"/></geometry>
+    </collision>
     <inertial>
       <origin xyz="0 0 0.050000000000000003" rpy="0 0 0"/>
       <mass value="1"/>
@@ -30,11 +34,19 @@
       <geometry><cylinder radius="0.020999999999999998" length="0.02"/></geometry>
       <material name="grey"/>
     </visual>
+    <collision>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.020999999999999998" length="0.02"/></geometry>
+    </collision>
     <visual>
       <origin xyz="0 0.050000000000000003 0" rpy="0 0 0"/>
       <geometry><box size="0.029999999999999999 0.10000000000000001 0.01"/></geometry>
       <material name="blue"/>
     </visual>
+    <collision>
+      <origin xyz="0 0.050000000000000003 0" rpy="0 0 0"/>
+      <geometry><box size="0.029999999999999999 0.10000000000000001 0.01"/></geometry>
+    </collision>
     <inertial>
       <origin xyz="0 0.050000000000000003 0" rpy="0 0 0"/>
       <mass value="0.20000000000000001"/>
@@ -54,11 +66,19 @@
       <geometry><cylinder radius="0.020999999999999998" length="0.02"/></geometry>
       <material name="grey"/>
     </visual>
+    <collision>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.020999999999999998" length="0.02"/></geometry>
+    </collision>
     <visual>
       <origin xyz="0 0.050000000000000003 0" rpy="0 0 0"/>
       <geometry><box size="0.029999999999999999 0.10000000000000001 0.01"/></geometry>
       <material name="orange"/>
     </visual>
+    <collision>
+      <origin xyz="0 0.050000000000000003 0" rpy="0 0 0"/>
+      <geometry><box size="0.029999999999999999 0.10000000000000001 0.01"/></geometry>
+    </collision>
     <inertial>
       <origin xyz="0 0.050000000000000003 0" rpy="0 0 0"/>
       <mass value="0.20000000000000001"/>
@@ -78,6 +98,10 @@
       <geometry><box size="0.02 0.02 0.02"/></geometry>
       <material name="grey"/>
     </visual>
+    <collision>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><box size="0.02 0.02 0.02"/></geometry>
+    </collision>
     <inertial>
       <origin xyz="0 0 0" rpy="0 0 0"/>
       <mass value="0.050000000000000003"/>
@@ -97,6 +121,10 @@
       <geometry><cylinder radius="0.0050000000000000001" length="0.080000000000000002"/></geometry>
       <material name="red"/>
     </visual>
+    <collision>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.0050000000000000001" length="0.080000000000000002"/></geometry>
+    </collision>
     <inertial>
       <origin xyz="0 0 0" rpy="0 0 0"/>
       <mass value="0.050000000000000003"/>
@@ -114,5 +142,9 @@
       <geometry><sphere radius="0.008"/></geometry>
       <material name="red"/>
     </visual>
+    <collision>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><sphere radius="0.008"/></geometry>
+    </collision>
   </link>
 </robot>

@@ -41,6 +41,16 @@ def test_loads_in_pinocchio(name, kinds):
     # Geometry is primitive shapes only: it loads without any mesh folder.
     geom = pin.buildGeomFromUrdfString(model, GENERATORS[name](), pin.GeometryType.VISUAL)
     assert geom.ngeoms > 0
+    # The collision geometry is the visual shapes, one for one (what the collision check reads).
+    coll = pin.buildGeomFromUrdfString(model, GENERATORS[name](), pin.GeometryType.COLLISION)
+    assert coll.ngeoms == geom.ngeoms
+    for v, c in zip(geom.geometryObjects, coll.geometryObjects, strict=True):
+        assert (v.name, v.parentJoint, type(v.geometry)) == (
+            c.name,
+            c.parentJoint,
+            type(c.geometry),
+        )
+        assert v.placement.isApprox(c.placement)
 
 
 @pytest.mark.parametrize("name", sorted(GENERATORS))
