@@ -15,6 +15,8 @@ FLOORS = {
         ("files", "robot", "urdf", "urdfgen", "tasks", "demo", "limits", "result", "export"), 2
     ),
     **dict.fromkeys(("ik", "chains"), 2),
+    **dict.fromkeys(("obstacles", "capsules", "kinematics", "distance", "pairs", "proximity"), 2),
+    **dict.fromkeys(("clearance", "collision", "collision_scene", "collision_report"), 2),
     **dict.fromkeys(("checks", "planner"), 2),
     **dict.fromkeys(("plots", "viz", "paper"), 3),
     **dict.fromkeys(("cli", "experiments", "__main__"), 4),
