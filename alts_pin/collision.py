@@ -1,0 +1,201 @@
+"""The exact collision check of a trajectory on the robot's collision geometry (coal through
+Pinocchio, meshes as the URDF gives them), against the obstacles and itself, at every step.
+
+Broad phase: the capsules around each geometry object (alts_pin/capsules.py) give, for every
+pair and step at once, a lower bound of the exact distance (batched numpy). Narrow phase
+(alts_pin/collision_scene.py): coal's collision test wherever that bound is ≤ 0 (a collision is
+possible); coal's distance (`pinocchio.computeDistance`, what `computeDistances` runs per pair)
+in increasing order of the bound while it stays below the least distance found, a mesh's only
+where its convex hull's distance (a tighter bound, cheap) is below it too. So the closest
+approach and every step in collision are those of all pairs at all steps, exactly.
+
+Not promised: anything between two grid steps (no continuous collision check), and coal's
+meshes are surfaces — an obstacle wholly inside a link's closed mesh reads as apart.
+"""
+
+from __future__ import annotations
+
+import heapq
+from collections.abc import Sequence
+
+import numpy as np
+
+from .collision_report import CollisionReport, CollisionSpan, Contact, SkippedPair
+from .collision_scene import CollisionScene
+from .errors import RobotError, TaskError
+from .kinematics import BatchKinematics
+from .obstacles import Obstacle, obstacle_label
+from .pairs import Pair, candidate_pairs, keep_apart
+from .proximity import CapsulePairs, robot_capsules
+from .robot import Robot
+
+__all__ = ["check_collisions"]
+
+_SLACK = 1e-9  # m: rounding between the numpy bound and coal's distance
+
+
+def check_collisions(
+    robot: Robot,
+    joints: Sequence[str],
+    t: object,
+    q: object,
+    q_fixed: object = None,
+    obstacles: Sequence[Obstacle] = (),
+    *,
+    self_collision: bool = True,
+) -> CollisionReport:
+    """Check the trajectory q (N+1, D) of the planned `joints` on the time grid t (N+1,) s, the
+    other joints held at `q_fixed` (nq), against `obstacles` and (`self_collision`) the robot
+    itself, with the pairs of alts_pin/pairs.py (contact at the held posture measured on the
+    collision geometry)."""
+    t, q = _trajectory(t, q, len(joints))
+    obstacles = tuple(obstacles)
+    try:
+        geometry = robot.collision_model
+    except RobotError as exc:
+        return _unverified(f"{exc}", len(t))
+    if geometry.ngeoms == 0:
+        return _unverified(f"{robot.name} has no collision geometry in its URDF", len(t))
+    kin = BatchKinematics(robot, joints, q_fixed)
+    capsules = robot_capsules(robot)
+    labels = [obstacle_label(o, k) for k, o in enumerate(obstacles)]
+    kept, skipped = candidate_pairs(kin, capsules, labels, self_collision)
+    scene = CollisionScene(robot, kin, geometry, obstacles, kept)
+    kept = keep_apart(kept, skipped, scene.at_reference)
+    scene.keep(kept)
+    scene.trajectory(q)
+    capsule_pairs = CapsulePairs(kin, capsules, obstacles, kept, strict=True)
+    bound = np.full((len(t), len(kept)), np.inf)
+    if kept:
+        bound[:, capsule_pairs.order] = capsule_pairs.evaluate(q, jacobian=False)[0]
+    exact, colliding, queries = _narrow_phase(scene, bound)
+    pairs = tuple(p for _, _, p in kept)
+    return CollisionReport(
+        verified=True,
+        note="" if pairs else "no pair to check",
+        steps=len(t),
+        pairs=pairs,
+        skipped=tuple(SkippedPair(p, why) for p, why in skipped),
+        closest=_closest(exact, pairs, t),
+        collisions=_spans(exact, colliding, pairs, t),
+        exact_queries=queries,
+    )
+
+
+def _narrow_phase(scene: CollisionScene, bound: np.ndarray):
+    """Exact distances {(step, pair): (d, p1, p2)}, the set of (step, pair) in collision, and
+    how many coal queries that took.
+
+    Where the capsule bound is ≤ 0, a collision test (after the hull's distance, if the pair
+    holds a mesh: a hull apart clears it); then best-first search for the least distance (the
+    closest approach, also the deepest collision), over all steps and within each collision
+    span: the (step, pair) of least known bound is refined — capsule, then hull, then exact —
+    until an exact distance is the least."""
+    exact: dict = {}
+    hull: dict = {}
+
+    def distance(step: int, k: int) -> float:
+        if (step, k) not in exact:
+            exact[step, k] = scene.distance(step, k)
+        return exact[step, k][0]
+
+    def hull_distance(step: int, k: int) -> float:
+        if (step, k) not in hull:
+            hull[step, k] = scene.distance(step, k, hull=True)[0]
+        return hull[step, k]
+
+    colliding = set()
+    steps, pairs = np.nonzero(bound <= _SLACK)
+    tests = 0
+    for step, k in zip(steps.tolist(), pairs.tolist(), strict=True):  # by step: placed once
+        if scene.is_mesh(k) and hull_distance(step, k) > 0.0:
+            continue
+        tests += 1
+        if scene.collides(step, k):
+            colliding.add((step, k))
+    width = bound.shape[1]
+    everything = [(float(b), at) for at, b in enumerate(bound.ravel().tolist())]
+    _least(scene, distance, hull_distance, everything, width)
+    for k, run in _runs(colliding):
+        _least(
+            scene,
+            distance,
+            hull_distance,
+            [(float(bound[s, k]), s * width + k) for s in run],
+            width,
+        )
+    colliding |= {key for key, (d, _, _) in exact.items() if d <= 0.0}
+    return exact, colliding, len(exact) + len(hull) + tests
+
+
+def _least(scene, distance, hull_distance, keyed: list, width: int) -> float:
+    """Best-first: the least exact distance among the flat (step, pair) indices of `keyed`,
+    given as (capsule bound, index); returns it."""
+    # Entries (bound, stage, index): stage 0 a capsule bound, 1 a hull's, 2 an exact distance.
+    heap = [(b, 0, at) for b, at in keyed]
+    heapq.heapify(heap)
+    while heap:
+        b, stage, at = heapq.heappop(heap)
+        if stage == 2:
+            return b
+        step, k = divmod(at, width)
+        if stage == 0 and scene.is_mesh(k):
+            heapq.heappush(heap, (max(b, hull_distance(step, k)), 1, at))
+        else:
+            heapq.heappush(heap, (distance(step, k), 2, at))
+    return np.inf
+
+
+def _runs(colliding: set) -> list[tuple[int, np.ndarray]]:
+    """(pair, steps) of every run of consecutive steps at which a pair collides."""
+    by_pair: dict[int, list[int]] = {}
+    for step, k in sorted(colliding):
+        by_pair.setdefault(k, []).append(step)
+    out = []
+    for k, steps in sorted(by_pair.items()):
+        arr = np.array(steps)
+        out += [(k, run) for run in np.split(arr, np.flatnonzero(np.diff(arr) > 1) + 1)]
+    return out
+
+
+def _closest(exact: dict, pairs: tuple[Pair, ...], t: np.ndarray) -> Contact | None:
+    if not exact:
+        return None
+    (step, k), (d, p1, p2) = min(exact.items(), key=lambda item: item[1][0])
+    return _contact(pairs[k], d, p1, p2, t, step)
+
+
+def _spans(exact, colliding, pairs: tuple[Pair, ...], t: np.ndarray) -> tuple[CollisionSpan, ...]:
+    """Every run of consecutive steps at which one pair is in collision, by time."""
+    out = []
+    for k, run in _runs(colliding):
+        step = min((s for s in run.tolist() if (s, k) in exact), key=lambda s: exact[s, k][0])
+        d, p1, p2 = exact[step, k]
+        deepest = _contact(pairs[k], min(d, 0.0), p1, p2, t, step)
+        first, last = int(run[0]), int(run[-1])
+        out.append(CollisionSpan(first, last, float(t[first]), float(t[last]), deepest))
+    return tuple(sorted(out, key=lambda s: (s.start, s.pair.label)))
+
+
+def _contact(pair: Pair, d: float, p1, p2, t: np.ndarray, step: int) -> Contact:
+    return Contact(pair, d, float(t[step]), step, _xyz(p1), _xyz(p2))
+
+
+def _xyz(p: np.ndarray) -> tuple[float, float, float]:
+    return (float(p[0]), float(p[1]), float(p[2]))
+
+
+def _unverified(note: str, steps: int) -> CollisionReport:
+    return CollisionReport(False, note, steps, (), (), None, ())
+
+
+def _trajectory(t: object, q: object, D: int) -> tuple[np.ndarray, np.ndarray]:
+    t = np.asarray(t, dtype=float)
+    q = np.asarray(q, dtype=float)
+    if t.ndim != 1 or q.shape != (len(t), D):
+        raise TaskError(
+            f"collision check: expected t (N+1,) and q (N+1, {D}), got {t.shape} and {q.shape}"
+        )
+    if not (np.isfinite(t).all() and np.isfinite(q).all()):
+        raise TaskError("collision check: the trajectory holds non-finite values")
+    return t, q

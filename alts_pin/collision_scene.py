@@ -1,0 +1,144 @@
+"""The robot's collision geometry with the obstacles added, placed at one configuration at a
+time: coal's exact distances and collision tests per pair, and convex-hull bounds of them.
+
+Two Pinocchio geometry models share the pairs: the collision geometry as the URDF gives it
+(meshes as coal's BVH models), and the same with every mesh replaced by its convex hull. A
+hull holds its mesh, so its distance (coal's GJK, a few µs where a mesh takes up to ms) is a
+lower bound of the mesh's; for a pair of primitives the two are the same number. Both run on
+Data of their own: the robot's shared Data is never touched.
+"""
+
+from __future__ import annotations
+
+import weakref
+from collections.abc import Sequence
+
+import numpy as np
+import pinocchio as pin
+
+from .kinematics import BatchKinematics
+from .obstacles import Obstacle
+from .robot import Robot
+
+__all__ = ["CollisionScene"]
+
+_HULLS: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
+
+
+def _hulls(robot: Robot) -> list:
+    """Per geometry object of the robot's collision model: its mesh's convex hull (a coal
+    ConvexBase), or None where it is not a mesh. Built once per robot."""
+    if robot not in _HULLS:
+        import coal
+
+        out = []
+        for g in robot.collision_model.geometryObjects:
+            shape = g.geometry
+            if isinstance(shape, coal.BVHModelBase) and shape.num_vertices >= 4:
+                points = coal.StdVec_Vec3s()
+                for v in np.asarray(shape.vertices(), dtype=float).reshape(-1, 3):
+                    points.append(v)
+                out.append(coal.Convex.convexHull(points, False, "Qt"))
+            else:
+                out.append(None)
+        _HULLS[robot] = out
+    return _HULLS[robot]
+
+
+class CollisionScene:
+    """The geometry of `robot` and `obstacles` (index ngeoms + k), with one coal pair per
+    candidate (i, j, Pair) of alts_pin/pairs.py, in that order."""
+
+    def __init__(
+        self,
+        robot: Robot,
+        kin: BatchKinematics,
+        geometry: pin.GeometryModel,
+        obstacles: Sequence[Obstacle],
+        candidates: Sequence[tuple],
+    ) -> None:
+        self.robot, self.kin, self.model = robot, kin, robot.model
+        hulls = _hulls(robot)
+        exact, hull = geometry.copy(), pin.GeometryModel()
+        for g, h in zip(geometry.geometryObjects, hulls, strict=True):
+            shape = g.geometry if h is None else h
+            hull.addGeometryObject(pin.GeometryObject(g.name, g.parentJoint, g.placement, shape))
+        for k, o in enumerate(obstacles):
+            for gm in (exact, hull):
+                gm.addGeometryObject(
+                    pin.GeometryObject(f"obstacle_{k + 1}", 0, o.placement, o.geometry())
+                )
+        n = geometry.ngeoms
+        for i, j, _ in candidates:
+            for gm in (exact, hull):
+                gm.addCollisionPair(pin.CollisionPair(i, j))
+        self._models = (exact, hull)
+        self._data = [self.model.createData(), self.model.createData()]
+        self._geometry_data = [pin.GeometryData(exact), pin.GeometryData(hull)]
+        #: per candidate: whether a mesh is involved (else the hull distance is exact)
+        self._mesh = [
+            hulls[i] is not None or (j < n and hulls[j] is not None) for i, j, _ in candidates
+        ]
+        self._index = {id(c): k for k, c in enumerate(candidates)}
+        self.kept = list(range(len(candidates)))  # coal pair of each kept pair
+        self._qm: np.ndarray | None = None
+        self._placed = [None, None]  # the step each model is placed at
+
+    def keep(self, kept: Sequence[tuple]) -> None:
+        """Check only `kept` (a sub-list of the candidates) from now on, in its order."""
+        self.kept = [self._index[id(c)] for c in kept]
+
+    def trajectory(self, values: np.ndarray) -> None:
+        """The configurations to place at, from planned-joint values (N+1, D)."""
+        full = self.robot.full_configurations(self.kin.joints, values, self.kin.q_fixed)
+        self._qm = self.robot.model_q(full)
+        self._placed = [None, None]
+
+    def is_mesh(self, k: int) -> bool:
+        """Whether the k-th kept pair involves a mesh (its hull bound is not exact)."""
+        return self._mesh[self.kept[k]]
+
+    def distance(
+        self, step: int, k: int, hull: bool = False
+    ) -> tuple[float, np.ndarray, np.ndarray]:
+        """Signed distance (m) of the k-th kept pair at `step` and its nearest points (world),
+        on the collision geometry, or (`hull`) on the meshes' convex hulls."""
+        which = int(hull)
+        self._place(step, which)
+        res = pin.computeDistance(self._models[which], self._geometry_data[which], self.kept[k])
+        p1, p2 = np.array(res.getNearestPoint1()), np.array(res.getNearestPoint2())
+        return float(res.min_distance), p1, p2
+
+    def collides(self, step: int, k: int) -> bool:
+        """Whether the k-th kept pair is in collision at `step` (coal's collision test)."""
+        self._place(step, 0)
+        return bool(pin.computeCollision(self._models[0], self._geometry_data[0], self.kept[k]))
+
+    def at_reference(self, own: Sequence[tuple]) -> np.ndarray:
+        """Distances of the given candidates at the held posture (the contact test); where the
+        hulls are apart, their distance (a lower bound, > 0: apart is all the test asks)."""
+        qm = self.robot.model_q(self.kin.q_fixed)
+        out = []
+        for which in (1, 0):
+            pin.updateGeometryPlacements(
+                self.model, self._data[which], self._models[which], self._geometry_data[which], qm
+            )
+            self._placed[which] = None
+        for c in own:
+            k = self._index[id(c)]
+            d = pin.computeDistance(self._models[1], self._geometry_data[1], k).min_distance
+            if d <= 0.0 and self._mesh[k]:
+                d = pin.computeDistance(self._models[0], self._geometry_data[0], k).min_distance
+            out.append(float(d))
+        return np.array(out)
+
+    def _place(self, step: int, which: int) -> None:
+        if self._placed[which] != step:
+            pin.updateGeometryPlacements(
+                self.model,
+                self._data[which],
+                self._models[which],
+                self._geometry_data[which],
+                self._qm[step],
+            )
+            self._placed[which] = step
