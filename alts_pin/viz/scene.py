@@ -31,6 +31,7 @@ from ..robot import Robot
 from . import page
 from .camera import draw_grid, frame_camera, set_live_camera
 from .geometry import robot_of, visual_model
+from .obstacles import OBSTACLES_NODE, as_obstacles, draw_obstacles, obstacle_points
 
 #: Scene paths under the viewer's root (default "/meshcat").
 ROBOT_NODE = "robot"
@@ -117,6 +118,7 @@ class Scene:
             "robot": [*root, ROBOT_NODE],
             "markers": [*root, MARKERS_NODE],
             "path": [*root, PATH_NODE],
+            "obstacles": [*root, OBSTACLES_NODE],
             "grid": ["Grid"],
             "axes": ["Axes"],
         }
@@ -171,13 +173,15 @@ def animate(
     max_fps: float = _MAX_FPS,
     loop: bool = True,
     q_fixed: object = None,
+    obstacles: Sequence[object] | None = None,
 ) -> Scene:
     """Show `result` moving: robot meshes, markers, end-effector path, animation at real time.
 
     `robot` defaults to the result's robot (`robot_of`); `viewer` is a live meshcat viewer
     (see `live_viewer`) or None for an in-memory scene (HTML export, Jupyter). Frames are
     subsampled to at most `max_fps` per second; `loop` repeats the animation. Joints not
-    planned stay at `q_fixed` (nq,) if given, else at `robot.default_q_fixed()`.
+    planned stay at `q_fixed` (nq,) if given, else at `robot.default_q_fixed()`. `obstacles`
+    (alts_pin.obstacles, or their dicts) are drawn too; by default the result's, if it has any.
     """
     _check_result(result)
     robot = robot_of(result) if robot is None else robot
@@ -194,6 +198,7 @@ def animate(
         root[ROBOT_NODE].delete()  # a previous scene in the same live viewer
         root[MARKERS_NODE].delete()
         root[PATH_NODE].delete()
+        root[OBSTACLES_NODE].delete()
 
     t = np.asarray(result.t, dtype=float)
     Q = robot.full_configurations(result.joint_names, result.q, q_fixed)
@@ -206,6 +211,9 @@ def animate(
     viz.display(Qm[0])
 
     points = _draw_markers(root, robot, result, Q, q_fixed)
+    shown = as_obstacles(getattr(result, "obstacles", ()) if obstacles is None else obstacles)
+    draw_obstacles(root, shown)
+    points = np.vstack([points, obstacle_points(shown)])
     frames, fps = _frame_indices(t, max_fps)
     anim = Animation(default_framerate=fps)
     joint_xyz = _record_frames(anim, root, viz, Qm, t, frames, fps)

@@ -1,0 +1,195 @@
+"""Speed of the clearance functions and of the exact collision check, UR5 with two obstacles.
+
+    .venv/bin/python benchmarks/collision.py            # ~1 min
+    .venv/bin/python benchmarks/collision.py --quick    # smoke run, seconds
+
+1. `Clearance.distances` / `.evaluate` (distances and Jacobians): µs per configuration, in
+   batches as a learner would pass them, and what 2,505 rollouts × 20 or 50 checked steps
+   would add to a plan, as a ratio to the time of the same `ilwr-pi2` plan without obstacles.
+2. `check_collisions` over the plan's 501 steps: cold (first check of a robot: capsules and
+   hulls fitted; the meshes already read) and warm; a plan clear of the obstacles and one that
+   runs through them; beside the same answer from `computeDistances` at every step.
+3. What one coal query costs per kind of pair (mesh–mesh, mesh–primitive, hull–primitive).
+
+Medians of interleaved rounds with their min–max (benchmarks/timer.py); nothing is asserted.
+"""
+
+import argparse
+import sys
+import time
+
+import numpy as np
+import ours
+import pinocchio as pin
+from timer import Stat, interleaved, num, table
+
+import alts_pin as ap
+from alts_pin.clearance import Clearance
+from alts_pin.collision import check_collisions
+from alts_pin.obstacles import Box, Sphere
+
+ROLLOUTS = 2505  # a plan's rollouts (the learners' budget)
+
+
+def scene(res, clear: bool):
+    """A sphere (5 cm radius) on the plan's tool path at 1 s and a 10 cm box on it at 0.5 s
+    (between start and via); 25 cm above the path when `clear` (the arm passes 2-6 cm below)."""
+    ee = np.asarray(res.ee_path)
+    lift = np.array([0.0, 0.0, 0.25 if clear else 0.0])
+    return (Sphere(tuple(ee[100] + lift), 0.05), Box(tuple(ee[50] + lift), (0.1, 0.1, 0.1)))
+
+
+def clearance_rows(task, obstacles, settings) -> tuple[list[list[str]], dict]:
+    cl = Clearance(task.robot, task.joints, task.q_fixed, obstacles)
+    rng = np.random.default_rng(0)
+    cases, sizes = {}, {}
+    for B in settings["batches"]:
+        Q = task.start + rng.normal(size=(B, len(task.joints))) * 0.5
+        cases[f"distances/{B}"] = lambda Q=Q: cl.distances(Q)
+        cases[f"evaluate/{B}"] = lambda Q=Q: cl.evaluate(Q)
+        sizes[f"distances/{B}"] = sizes[f"evaluate/{B}"] = B
+    samples = interleaved(cases, settings["repeats"], settings["target_s"])
+    stats = {k: Stat.of(v).scaled(1e6 / sizes[k]) for k, v in samples.items()}
+    rows = [[k, str(len(cl.pairs)), stats[k].text()] for k in cases]
+    return rows, stats
+
+
+def plan_seconds(task, repeats: int) -> Stat:
+    ap.plan(task, "ilwr-pi2", seed=0, updates=2)  # warm-up
+    out = []
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        ap.plan(task, "ilwr-pi2", seed=0)
+        out.append(time.perf_counter() - t0)
+    return Stat.of(out)
+
+
+def check_rows(task, res, settings) -> list[list[str]]:
+    robot = task.robot
+    rows = []
+    for clear in (True, False):
+        obstacles = scene(res, clear)
+        what = "clear" if clear else "through"
+        cold = ap.load_robot("ur5")  # a new robot: its capsules and hulls are fitted again
+        cold.collision_model  # noqa: B018  (the meshes read once, outside the timing)
+        t0 = time.perf_counter()
+        report = check_collisions(cold, task.joints, res.t, res.q, task.q_fixed, obstacles)
+        first = time.perf_counter() - t0
+        warm = []
+        for _ in range(settings["repeats"]):
+            t0 = time.perf_counter()
+            check_collisions(robot, task.joints, res.t, res.q, task.q_fixed, obstacles)
+            warm.append(time.perf_counter() - t0)
+        brute = _brute_force_seconds(robot, task, res, obstacles, report, settings["brute_steps"])
+        near = min((c.deepest.distance for c in report.collisions), default=report.min_clearance)
+        rows.append(
+            [
+                f"{what}: {len(report.collisions)} spans, min {1000 * near:.1f} mm",
+                str(len(report.pairs)),
+                str(report.exact_queries),
+                num(first),
+                Stat.of(warm).text(),
+                num(brute * len(res.t)),
+            ]
+        )
+    return rows
+
+
+def _brute_force_seconds(robot, task, res, obstacles, report, steps: int) -> float:
+    """Seconds per step of computeDistances over the report's pairs (on `steps` steps)."""
+    gm = robot.collision_model.copy()
+    index = {g.name: k for k, g in enumerate(gm.geometryObjects)}
+    n = gm.ngeoms
+    for k, o in enumerate(obstacles):
+        gm.addGeometryObject(pin.GeometryObject(f"o{k}", 0, o.placement, o.geometry()))
+    for p in report.pairs:
+        other = index[p.other_geometry] if p.is_self else n + p.obstacle
+        gm.addCollisionPair(pin.CollisionPair(index[p.geometry], other))
+    gd, data = pin.GeometryData(gm), robot.model.createData()
+    qm = robot.model_q(robot.full_configurations(task.joints, res.q, task.q_fixed))
+    pick = np.linspace(0, len(qm) - 1, steps).astype(int)
+    t0 = time.perf_counter()
+    for s in pick:
+        pin.computeDistances(robot.model, data, gm, gd, qm[s])
+    return (time.perf_counter() - t0) / steps
+
+
+def query_rows(task, res, obstacles) -> list[list[str]]:
+    """µs per coal distance query, by kind of pair, over the plan's steps."""
+    from alts_pin.collision_scene import _hulls
+
+    robot = task.robot
+    hulls = _hulls(robot)
+    base = robot.collision_model
+    kinds = {"mesh–mesh": [], "mesh–primitive": [], "hull–hull": [], "hull–primitive": []}
+    models = {}
+    for name, use_hull in (("mesh", False), ("hull", True)):
+        gm = pin.GeometryModel()
+        for g, h in zip(base.geometryObjects, hulls, strict=True):
+            shape = h if use_hull and h is not None else g.geometry
+            gm.addGeometryObject(pin.GeometryObject(g.name, g.parentJoint, g.placement, shape))
+        for k, o in enumerate(obstacles):
+            gm.addGeometryObject(pin.GeometryObject(f"o{k}", 0, o.placement, o.geometry()))
+        n = base.ngeoms
+        for i in range(1, n - 1):  # the moving meshes against the obstacles
+            for k in range(len(obstacles)):
+                gm.addCollisionPair(pin.CollisionPair(i, n + k))
+        for i in range(3, n - 1):  # the base's mesh against the meshes of the arm beyond it
+            gm.addCollisionPair(pin.CollisionPair(0, i))
+        models[name] = gm
+    qm = robot.model_q(robot.full_configurations(task.joints, res.q, task.q_fixed))
+    data = robot.model.createData()
+    for name, gm in models.items():
+        gd = pin.GeometryData(gm)
+        for s in range(0, len(qm), 25):
+            pin.updateGeometryPlacements(robot.model, data, gm, gd, qm[s])
+            for k, cp in enumerate(gm.collisionPairs):
+                t0 = time.perf_counter()
+                pin.computeDistance(gm, gd, k)
+                dt = time.perf_counter() - t0
+                other = "primitive" if cp.second >= base.ngeoms else name
+                kinds[f"{name}–{other}"].append(dt)
+    return [[k, str(len(v)), num(1e6 * float(np.median(v)))] for k, v in kinds.items() if v]
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--quick", action="store_true", help="fewer, shorter samples")
+    args = parser.parse_args(argv)
+    settings = (
+        {"repeats": 2, "target_s": 0.01, "batches": (100, 500), "brute_steps": 5, "plans": 1}
+        if args.quick
+        else {
+            "repeats": 5,
+            "target_s": 0.2,
+            "batches": (100, 500, 2505),
+            "brute_steps": 50,
+            "plans": 3,
+        }
+    )
+    task = ours.ur5_task()
+    res = ap.plan(task, "ilwr-exact", seed=0)
+    obstacles = scene(res, clear=True)
+    print("1. Clearance on the UR5, two obstacles (µs per configuration)")
+    rows, stats = clearance_rows(task, obstacles, settings)
+    print(table(["call/batch", "pairs", "µs per configuration"], rows))
+    plan_s = plan_seconds(task, settings["plans"])
+    per = stats[f"distances/{settings['batches'][-1]}"].median * 1e-6
+    print(f"\nilwr-pi2 plan without obstacles: {plan_s.text()} s")
+    for steps in (20, 50):
+        extra = ROLLOUTS * steps * per
+        ratio = (plan_s.median + extra) / plan_s.median
+        print(
+            f"  + distances of {ROLLOUTS} rollouts × {steps} steps: {num(extra)} s "
+            f"-> {ratio:.2f}x the plan without obstacles"
+        )
+    print("\n2. check_collisions, UR5, 501 steps, two obstacles, self-collision on (s)")
+    heads = ["plan vs obstacles", "pairs", "coal queries", "cold", "warm", "computeDistances"]
+    print(table(heads, check_rows(task, res, settings)))
+    print("\n3. One coal distance query (µs, median over the plan's steps)")
+    print(table(["pair", "queries", "µs"], query_rows(task, res, scene(res, clear=False))))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
