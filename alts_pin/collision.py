@@ -9,8 +9,13 @@ in increasing order of the bound while it stays below the least distance found, 
 where its convex hull's distance (a tighter bound, cheap) is below it too. So the closest
 approach and every step in collision are those of all pairs at all steps, exactly.
 
-Not promised: anything between two grid steps (no continuous collision check), and coal's
-meshes are surfaces — an obstacle wholly inside a link's closed mesh reads as apart.
+coal's meshes are surfaces: an obstacle wholly inside a link's mesh touches no triangle and
+reads as apart there. Where a hull overlaps an obstacle that no triangle touches, the check asks
+whether the mesh winds around the obstacle's centre (a closed mesh), and reports such an
+obstacle as a collision at least as deep as its gap to the surface plus its inner diameter.
+
+Not promised: anything between two grid steps (no continuous collision check); a mesh wholly
+inside another (self-collision) between steps.
 """
 
 from __future__ import annotations
@@ -113,6 +118,12 @@ def _narrow_phase(scene: CollisionScene, bound: np.ndarray):
         tests += 1
         if scene.collides(step, k):
             colliding.add((step, k))
+            continue
+        inside = scene.swallows(step, k)
+        if inside is not None:  # an obstacle wholly inside a link's mesh
+            colliding.add((step, k))
+            distance(step, k)
+            exact[step, k] = (inside, *exact[step, k][1:])
     width = bound.shape[1]
     everything = [(float(b), at) for at, b in enumerate(bound.ravel().tolist())]
     _least(scene, distance, hull_distance, everything, width)

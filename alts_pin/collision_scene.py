@@ -23,6 +23,7 @@ from .robot import Robot
 __all__ = ["CollisionScene"]
 
 _HULLS: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
+_TRIANGLES: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
 
 
 def _hulls(robot: Robot) -> list:
@@ -43,6 +44,28 @@ def _hulls(robot: Robot) -> list:
                 out.append(None)
         _HULLS[robot] = out
     return _HULLS[robot]
+
+
+def _triangles(robot: Robot, index: int) -> np.ndarray:
+    """The triangles (t, 3, 3) of the robot's mesh `index`, in its geometry frame."""
+    meshes = _TRIANGLES.setdefault(robot, {})
+    if index not in meshes:
+        shape = robot.collision_model.geometryObjects[index].geometry
+        v = np.asarray(shape.vertices(), dtype=float).reshape(-1, 3)
+        tri = [shape.tri_indices(i) for i in range(shape.num_tris)]
+        meshes[index] = v[np.array([[t[0], t[1], t[2]] for t in tri], dtype=int)]
+    return meshes[index]
+
+
+def winding_number(triangles: np.ndarray, point: np.ndarray) -> float:
+    """How many times the closed triangle mesh (t, 3, 3) winds around `point` (3,): 1 inside,
+    0 outside (the solid angles of the triangles, Van Oosterom and Strackee, over 4π)."""
+    a, b, c = (triangles[:, k] - point for k in range(3))
+    la, lb, lc = (np.linalg.norm(x, axis=1) for x in (a, b, c))
+    det = np.einsum("ij,ij->i", a, np.cross(b, c))
+    den = la * lb * lc + np.einsum("ij,ij->i", a, b) * lc
+    den += np.einsum("ij,ij->i", b, c) * la + np.einsum("ij,ij->i", c, a) * lb
+    return float(np.sum(np.arctan2(det, den)) / (2.0 * np.pi))
 
 
 class CollisionScene:
@@ -80,6 +103,7 @@ class CollisionScene:
             hulls[i] is not None or (j < n and hulls[j] is not None) for i, j, _ in candidates
         ]
         self._index = {id(c): k for k, c in enumerate(candidates)}
+        self._candidates, self._obstacles, self._n = list(candidates), tuple(obstacles), n
         self.kept = list(range(len(candidates)))  # coal pair of each kept pair
         self._qm: np.ndarray | None = None
         self._placed = [None, None]  # the step each model is placed at
@@ -113,6 +137,22 @@ class CollisionScene:
         """Whether the k-th kept pair is in collision at `step` (coal's collision test)."""
         self._place(step, 0)
         return bool(pin.computeCollision(self._models[0], self._geometry_data[0], self.kept[k]))
+
+    def swallows(self, step: int, k: int) -> float | None:
+        """Where the k-th kept pair is a mesh and an obstacle that it holds wholly inside (coal's
+        meshes are surfaces: no triangle touches it), a signed distance for it: minus its gap
+        to the surface and its inner diameter, at least that deep. Else None."""
+        i, j, _ = self._candidates[self.kept[k]]
+        if j < self._n or not self._mesh[self.kept[k]]:
+            return None
+        self._place(step, 0)
+        o = self._obstacles[j - self._n]
+        M = self._geometry_data[0].oMg[i]
+        local = M.actInv(np.array(o.position))
+        if abs(winding_number(_triangles(self.robot, i), local)) < 0.5:
+            return None
+        gap = pin.computeDistance(self._models[0], self._geometry_data[0], self.kept[k])
+        return -(max(float(gap.min_distance), 0.0) + 2.0 * o.inradius)
 
     def at_reference(self, own: Sequence[tuple]) -> np.ndarray:
         """Distances of the given candidates at the held posture (the contact test); where the

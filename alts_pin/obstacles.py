@@ -136,6 +136,11 @@ class Sphere(_Shape):
         """Radius (m) of the smallest ball about `position` that holds the obstacle."""
         return self.radius
 
+    @property
+    def inradius(self) -> float:
+        """Radius (m) of the largest ball about `position` inside the obstacle."""
+        return self.radius
+
 
 @dataclass(frozen=True)
 class Box(_Shape):
@@ -161,6 +166,10 @@ class Box(_Shape):
     def bounding_radius(self) -> float:
         return 0.5 * float(np.linalg.norm(self.size))
 
+    @property
+    def inradius(self) -> float:
+        return 0.5 * min(self.size)
+
 
 @dataclass(frozen=True)
 class Capsule(_Shape):
@@ -185,6 +194,10 @@ class Capsule(_Shape):
     @property
     def bounding_radius(self) -> float:
         return self.radius + 0.5 * self.length
+
+    @property
+    def inradius(self) -> float:
+        return self.radius
 
     @property
     def ends(self) -> tuple[np.ndarray, np.ndarray]:

@@ -157,3 +157,27 @@ def test_planar_self_collision_when_curled():
         np.array_equal(a, np.array(M.homogeneous))
         for a, M in zip(before, robot.data.oMi, strict=True)
     )
+
+
+def test_an_obstacle_wholly_inside_a_link_mesh_is_a_collision(ur5_plan):
+    robot, task, _ = ur5_plan
+    q = np.repeat(task.start[None], 3, axis=0)
+    data = robot.model.createData()
+    pin.forwardKinematics(
+        robot.model, data, robot.model_q(robot.full_configurations(task.joints, q[0], task.q_fixed))
+    )
+    g = robot.collision_model.geometryObjects[2]  # the upper arm's mesh
+    inside = (data.oMi[g.parentJoint] * g.placement).act(
+        np.asarray(g.geometry.vertices()).mean(axis=0)
+    )
+    ball = parse_obstacle("sphere:{},{},{},0.01".format(*inside))
+    report = check_collisions(
+        robot, task.joints, [0, 1, 2], q, task.q_fixed, (ball,), self_collision=False
+    )
+    D = _brute_force(robot, task, q, (ball,), report)
+    arm = [k for k, p in enumerate(report.pairs) if p.link == "upper_arm_link"]
+    assert (D[:, arm] > 0.02).all()  # coal's meshes are surfaces: 2 cm "apart"
+    (span,) = report.collisions
+    assert span.pair.link == "upper_arm_link" and (span.first_step, span.last_step) == (0, 2)
+    # at least as deep as its gap to the surface and its diameter
+    assert span.deepest.distance == pytest.approx(-(D[0, arm[0]] + 0.02), abs=1e-9)
