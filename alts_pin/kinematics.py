@@ -1,11 +1,12 @@
 """Forward kinematics of many configurations at once, in numpy, and the Jacobians of points.
 
 Pinocchio computes one configuration per call; the clearance term needs every joint frame of
-thousands of rollout steps per learner update. `BatchKinematics` chains the joint placements as
-(B, 3, 3) / (B, 3) arrays, one joint at a time: oMj = oMparent · jointPlacement · X(θ), with
-X a rotation about the joint's axis (revolute, continuous) or a translation along it
-(prismatic). Joints that no planned joint moves are computed once, by Pinocchio, on a Data of
-its own. tests/test_kinematics.py checks it against Pinocchio's `forwardKinematics`.
+thousands of rollout steps per learner update. `BatchKinematics` chains the joint placements
+one joint at a time, oMj = oMparent · jointPlacement · X(θ), with X a rotation about the joint's
+axis (revolute, continuous; Rodrigues) or a translation along it (prismatic), as arrays whose
+last axis is the batch (3 × 3 × B rotations: every product runs over contiguous B-vectors).
+Joints that no planned joint moves are computed once, by Pinocchio, on a Data of its own.
+tests/test_capsules.py checks it against Pinocchio's `forwardKinematics`.
 """
 
 from __future__ import annotations
@@ -18,7 +19,7 @@ import pinocchio as pin
 from .errors import RobotError
 from .robot import CONTINUOUS, Robot
 
-__all__ = ["BatchKinematics"]
+__all__ = ["BatchKinematics", "Frames"]
 
 _AXES = {"X": (1.0, 0.0, 0.0), "Y": (0.0, 1.0, 0.0), "Z": (0.0, 0.0, 1.0)}
 
@@ -38,6 +39,30 @@ def _axis_and_kind(joint: object) -> tuple[np.ndarray, bool]:
     else:  # RevoluteUnaligned, RevoluteUnboundedUnaligned, PrismaticUnaligned
         axis = np.array(joint.extract().axis, dtype=float)
     return axis / np.linalg.norm(axis), prismatic
+
+
+class Frames:
+    """The joint frames of B configurations: rotations `R` (J, 3, 3, B), origins `p` (J, 3, B)
+    and joint axes `axes` (J, 3, B), in the world (joint 0 is the universe)."""
+
+    def __init__(self, R: np.ndarray, p: np.ndarray, axes: np.ndarray) -> None:
+        self.R, self.p, self.axes = R, p, axes
+        self.B = R.shape[-1]
+
+    def points(self, joints: np.ndarray, local: np.ndarray) -> np.ndarray:
+        """World points (3, B, S) of points `local` (S, 3) fixed in the frames of `joints` (S,)."""
+        R, p = self.R[joints], self.p[joints]  # (S, 3, 3, B), (S, 3, B)
+        out = np.einsum("sikb,sk->ibs", R, local)
+        out += np.moveaxis(p, 0, -1)
+        return out
+
+    def rotation(self, j: int) -> np.ndarray:
+        """R of joint j as a (B, 3, 3) array."""
+        return np.moveaxis(self.R[j], -1, 0)
+
+    def origin(self, j: int) -> np.ndarray:
+        """The origin of joint j as a (B, 3) array."""
+        return self.p[j].T
 
 
 class BatchKinematics:
@@ -79,18 +104,9 @@ class BatchKinematics:
             M = model.jointPlacements[j]
             R0, t0 = np.array(M.rotation), np.array(M.translation)
             K = np.array([[0, -axis[2], axis[1]], [axis[2], 0, -axis[0]], [-axis[1], axis[0], 0]])
-            self._local.append(
-                (
-                    _constant(R0),
-                    [_snap(x) for x in t0],
-                    _constant(R0 @ K),
-                    _constant(R0 @ K @ K),
-                    [_snap(x) for x in R0 @ axis],
-                    prismatic,
-                    tuple(_snap(x) for x in axis),
-                )
-            )
+            self._local.append((R0, t0, R0 @ K, R0 @ K @ K, R0 @ axis, prismatic, axis))
         self.prismatic = np.array([False, *(jt[5] for jt in self._local[1:])])
+        self._axes = np.array([np.zeros(3), *(jt[6] for jt in self._local[1:])])
 
     def held_origin(self, joint: int) -> np.ndarray:
         """The origin (3,) of a joint frame at the held configuration (all joints at q_fixed)."""
@@ -108,38 +124,26 @@ class BatchKinematics:
         """Every joint frame in the world for planned-joint values q (B, D)."""
         q = np.asarray(q, dtype=float)
         theta = self.robot.full_configurations(self.joints, q, self.q_fixed)  # (B, nq)
-        R: list[Matrix] = []
-        p: list[Vector] = []
-        axes: list[Vector] = []
+        B = len(q)
+        R = np.empty((self.njoints, 3, 3, B))
+        p = np.empty((self.njoints, 3, B))
         for j in range(self.njoints):
             if not self.moving[j]:
-                Rh, ph = self._held[j]
-                R.append(_constant(Rh))
-                p.append([float(x) for x in ph])
-            else:
-                R0, t0, A1, A2, R0a, prismatic, _ = self._local[j]
-                parent = self.parents[j]
-                th = theta[:, j - 1]
-                if prismatic:
-                    local_R, local_t = (
-                        R0,
-                        [_add(t, _mul(a, th)) for t, a in zip(t0, R0a, strict=True)],
-                    )
-                else:  # R0 · Rot(axis, θ) = R0 + sin θ · R0 K + (1 − cos θ) · R0 K²
-                    s, c = np.sin(th), 1.0 - np.cos(th)
-                    local_R = [
-                        [
-                            _add(R0[i][k], _add(_mul(A1[i][k], s), _mul(A2[i][k], c)))
-                            for k in range(3)
-                        ]
-                        for i in range(3)
-                    ]
-                    local_t = t0
-                R.append(_matmul(R[parent], local_R))
-                p.append([_add(p[parent][i], _dot3(R[parent][i], local_t)) for i in range(3)])
-            axis = self._local[j][6] if j else (0.0, 0.0, 0.0)
-            axes.append([_dot3(R[j][i], axis) for i in range(3)])
-        return Frames(len(q), R, p, axes)
+                R[j], p[j] = self._held[j][0][:, :, None], self._held[j][1][:, None]
+                continue
+            R0, t0, A1, A2, R0a, prismatic, _ = self._local[j]
+            th = theta[:, j - 1]
+            if prismatic:
+                local_R, local_t = R0[:, :, None], t0[:, None] + R0a[:, None] * th
+            else:  # R0 · Rot(axis, θ) = R0 + sin θ · R0 K + (1 − cos θ) · R0 K²
+                s, c = np.sin(th), 1.0 - np.cos(th)
+                local_R, local_t = R0[:, :, None] + A1[:, :, None] * s + A2[:, :, None] * c, t0
+            Rp = R[self.parents[j]]
+            R[j] = np.einsum("imb,mkb->ikb", Rp, np.broadcast_to(local_R, (3, 3, B)))
+            p[j] = p[self.parents[j]] + np.einsum(
+                "imb,mb->ib", Rp, np.broadcast_to(local_t.reshape(3, -1), (3, B))
+            )
+        return Frames(R, p, np.einsum("jikb,jk->jib", R, self._axes))
 
     def distance_gradient(
         self, frames: Frames, x: np.ndarray, body: np.ndarray, n: np.ndarray
@@ -152,11 +156,11 @@ class BatchKinematics:
             on = self.support[body, k]  # (P,) the point rides on joint k
             if not on.any():
                 continue
-            z = [_column(e) for e in frames.axes[k]]  # (B, 1) or constants
+            z = frames.axes[k][:, :, None]  # (3, B, 1)
             if self.prismatic[k]:  # the point moves along the axis
                 rate = z[0] * n[0] + z[1] * n[1] + z[2] * n[2]
             else:  # it turns about the axis: n · (z × (x − o)) = z · ((x − o) × n)
-                v = [x[i] - _column(frames.p[k][i]) for i in range(3)]
+                v = x - frames.p[k][:, :, None]
                 rate = (
                     z[0] * (v[1] * n[2] - v[2] * n[1])
                     + z[1] * (v[2] * n[0] - v[0] * n[2])
@@ -164,90 +168,3 @@ class BatchKinematics:
                 )
             out += (rate * on)[:, :, None] * self.coef[k - 1]
         return out
-
-
-# ---- frames as 3 × 3 entries, each a constant or one value per configuration ---------------
-# Structure of arrays: a constant entry (a zero of a joint's axis, a held joint) costs nothing,
-# and every product runs over contiguous (B,) arrays instead of many small 3 × 3 matrices.
-Entry = float | np.ndarray
-Matrix = list[list[Entry]]
-Vector = list[Entry]
-_SNAP = 1e-14  # constants this close to 0 or 1 are taken as 0 or 1 (rounding of rpy = π/2)
-
-
-class Frames:
-    """The joint frames of a batch of B configurations: `R[j][i][k]`, `p[j][i]`, `axes[j][i]`
-    (world axis of joint j), each entry a float or a (B,) array."""
-
-    def __init__(self, B: int, R: list[Matrix], p: list[Vector], axes: list[Vector]) -> None:
-        self.B, self.R, self.p, self.axes = B, R, p, axes
-
-    def points(self, joints: np.ndarray, local: np.ndarray) -> np.ndarray:
-        """World points (3, B, S) of points `local` (S, 3) fixed in the frames of `joints` (S,)."""
-        out = np.empty((3, self.B, len(joints)))
-        for s, (j, x) in enumerate(zip(joints, local, strict=True)):
-            for i in range(3):
-                out[i, :, s] = _add(self.p[j][i], _dot3(self.R[j][i], x))
-        return out
-
-    def rotation(self, j: int) -> np.ndarray:
-        """R of joint j as a (B, 3, 3) array."""
-        return np.stack(
-            [np.stack([np.broadcast_to(e, (self.B,)) for e in row], -1) for row in self.R[j]], -2
-        )
-
-    def origin(self, j: int) -> np.ndarray:
-        """The origin of joint j as a (B, 3) array."""
-        return np.stack([np.broadcast_to(e, (self.B,)) for e in self.p[j]], -1)
-
-
-def _snap(x: float) -> float:
-    x = float(x)
-    return (
-        0.0
-        if abs(x) < _SNAP
-        else 1.0
-        if abs(x - 1.0) < _SNAP
-        else -1.0
-        if abs(x + 1.0) < _SNAP
-        else x
-    )
-
-
-def _constant(M: np.ndarray) -> Matrix:
-    return [[_snap(x) for x in row] for row in np.asarray(M)]
-
-
-def _is_zero(x: Entry) -> bool:
-    return isinstance(x, float) and x == 0.0
-
-
-def _mul(x: Entry, y: Entry) -> Entry:
-    if _is_zero(x) or _is_zero(y):
-        return 0.0
-    if isinstance(x, float) and x == 1.0:
-        return y
-    if isinstance(y, float) and y == 1.0:
-        return x
-    return x * y
-
-
-def _add(x: Entry, y: Entry) -> Entry:
-    if _is_zero(x):
-        return y
-    if _is_zero(y):
-        return x
-    return x + y
-
-
-def _dot3(row: Vector, v: Sequence[Entry]) -> Entry:
-    return _add(_mul(row[0], v[0]), _add(_mul(row[1], v[1]), _mul(row[2], v[2])))
-
-
-def _matmul(A: Matrix, B: Matrix) -> Matrix:
-    return [[_dot3(A[i], [B[0][k], B[1][k], B[2][k]]) for k in range(3)] for i in range(3)]
-
-
-def _column(x: Entry) -> Entry:
-    """An entry as a (B, 1) column against (B, P) arrays (constants stay floats)."""
-    return x if isinstance(x, float) else x[:, None]
