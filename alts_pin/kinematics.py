@@ -12,6 +12,7 @@ tests/test_capsules.py checks it against Pinocchio's `forwardKinematics`.
 from __future__ import annotations
 
 from collections.abc import Sequence
+from functools import cached_property
 
 import numpy as np
 import pinocchio as pin
@@ -42,12 +43,23 @@ def _axis_and_kind(joint: object) -> tuple[np.ndarray, bool]:
 
 
 class Frames:
-    """The joint frames of B configurations: rotations `R` (J, 3, 3, B), origins `p` (J, 3, B)
-    and joint axes `axes` (J, 3, B), in the world (joint 0 is the universe)."""
+    """The joint frames of B configurations: rotations `R` (J, 3, 3, B) and origins `p`
+    (J, 3, B) in the world (joint 0 is the universe); `axes` (J, 3, B) the joints' axes."""
 
-    def __init__(self, R: np.ndarray, p: np.ndarray, axes: np.ndarray) -> None:
-        self.R, self.p, self.axes = R, p, axes
+    def __init__(self, R: np.ndarray, p: np.ndarray, local_axes: np.ndarray) -> None:
+        self.R, self.p, self._local_axes = R, p, local_axes
         self.B = R.shape[-1]
+
+    @cached_property
+    def axes(self) -> np.ndarray:
+        """Each joint's axis in the world (J, 3, B); computed when a Jacobian asks."""
+        return np.einsum("jikb,jk->jib", self.R, self._local_axes)
+
+    def points_at(self, joints: np.ndarray, local: np.ndarray, batch: np.ndarray) -> np.ndarray:
+        """World points (3, m) of points `local` (m, 3) fixed on `joints` (m,), each in its own
+        configuration `batch` (m,) of the B."""
+        R, p = self.R[joints, :, :, batch], self.p[joints, :, batch]  # (m, 3, 3), (m, 3)
+        return (np.einsum("mik,mk->mi", R, local) + p).T
 
     def points(self, joints: np.ndarray, local: np.ndarray) -> np.ndarray:
         """World points (3, B, S) of points `local` (S, 3) fixed in the frames of `joints` (S,)."""
@@ -143,7 +155,7 @@ class BatchKinematics:
             p[j] = p[self.parents[j]] + np.einsum(
                 "imb,mb->ib", Rp, np.broadcast_to(local_t.reshape(3, -1), (3, B))
             )
-        return Frames(R, p, np.einsum("jikb,jk->jib", R, self._axes))
+        return Frames(R, p, self._axes)
 
     def distance_gradient(
         self, frames: Frames, x: np.ndarray, body: np.ndarray, n: np.ndarray

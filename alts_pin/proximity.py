@@ -99,9 +99,14 @@ class CapsulePairs:
         self._bR = np.array([o.rotation for o in boxes]).reshape(-1, 3, 3).transpose(1, 2, 0)
         self._bc = _columns([_centre(o) for o in boxes])[:, 0]  # (3, Pb)
         self._bh = 0.5 * np.array([o.size for o in boxes], dtype=float).reshape(-1, 3).T
-        # Every obstacle pair's bounding ball: centre (3, 1, Po), radius (Po,).
+        # Bounding balls: the capsules' about their middles, the obstacles' about their centres
+        # ((3, 1, Po)); each pair's two radii summed.
+        self._mid = 0.5 * (a + b)
         self._oc = _columns([_centre(o) for o in obs])
-        self._orad = np.array([o.bounding_radius for o in obs], dtype=float)
+        radii = self._ball[self.first].copy()
+        radii[: len(obs)] += np.array([o.bounding_radius for o in obs], dtype=float)
+        radii[self._groups[2]] += self._ball[other[self._groups[2]]]
+        self._radii = radii
 
     @property
     def size(self) -> int:
@@ -128,18 +133,14 @@ class CapsulePairs:
 
     def _chunk(self, q: np.ndarray, jacobian: bool):
         frames = self.kin.placements(q)
-        a, b = frames.points(self._joint, self._a), frames.points(self._joint, self._b)
-        P = self.size
-        # The bound everywhere: bounding balls (centres x1, x2; their normal n).
-        x1 = 0.5 * (a + b)[:, :, self.first]
-        self_ = self._groups[2]
+        centres = frames.points(self._joint, self._mid)  # (3, B, S)
+        P, self_ = self.size, self._groups[2]
+        # The bound everywhere: the bounding balls' distance (centres x1, x2, normal n).
+        x1 = centres[:, :, self.first]
         x2 = np.empty_like(x1)
         x2[:, :, : P - self_.size] = self._oc
-        x2[:, :, self_] = 0.5 * (a + b)[:, :, self._other[self_]]
-        radii = self._ball[self.first].copy()
-        radii[: P - self_.size] += self._orad
-        radii[self_] += self._ball[self._other[self_]]
-        d, n = _apart(x1, x2, radii)
+        x2[:, :, self_] = centres[:, :, self._other[self_]]
+        d, n = _apart(x1, x2, self._radii, normal=jacobian)
         near = d < self.horizon
         for group, kernel in zip(self._groups, (self._round, self._box, self._self), strict=True):
             hit = np.flatnonzero(near[:, group].ravel())
@@ -148,8 +149,12 @@ class CapsulePairs:
             bi, k = np.divmod(hit, group.size)  # configuration, position in the group
             cols = group[k]
             i = self.first[cols]
-            dd, nn, p1, p2 = kernel(a[:, bi, i], b[:, bi, i], a, b, bi, cols, k)
-            d[bi, cols], n[:, bi, cols], x1[:, bi, cols], x2[:, bi, cols] = dd, nn, p1, p2
+            a1 = frames.points_at(self._joint[i], self._a[i], bi)
+            b1 = frames.points_at(self._joint[i], self._b[i], bi)
+            dd, nn, p1, p2 = kernel(a1, b1, frames, bi, cols, k)
+            d[bi, cols] = dd
+            if jacobian:
+                n[:, bi, cols], x1[:, bi, cols], x2[:, bi, cols] = nn, p1, p2
         if not jacobian:
             return d, None
         J = self.kin.distance_gradient(frames, x1, self._joint[self.first], n)
@@ -160,12 +165,12 @@ class CapsulePairs:
         return d, J
 
     # Exact kernels on the near elements, (3, m) arrays: (d, n, point on 1, point on 2).
-    def _round(self, a1, b1, a, b, bi, cols, k):
+    def _round(self, a1, b1, frames, bi, cols, k):
         p1, p2 = segments_closest(a1, b1, self._oa[:, k], self._ob[:, k])
         d, n = _apart(p1, p2, self._r[self.first[cols]] + self._or[k])
         return d, n, p1, p2
 
-    def _box(self, a1, b1, a, b, bi, cols, k):
+    def _box(self, a1, b1, frames, bi, cols, k):
         R, c, h = self._bR[:, :, k], self._bc[:, k], self._bh[:, k]
         point, sdf, grad = segment_box(a1, b1, R, c, h)
         r = self._r[self.first[cols]]
@@ -174,9 +179,11 @@ class CapsulePairs:
             d = np.where(d > 0, d, np.minimum(d, -slab_depth(a1, b1, r, R, c, h)))
         return d, grad, point, point - grad * sdf
 
-    def _self(self, a1, b1, a, b, bi, cols, k):
+    def _self(self, a1, b1, frames, bi, cols, k):
         j = self._other[cols]
-        p1, p2 = segments_closest(a1, b1, a[:, bi, j], b[:, bi, j])
+        a2 = frames.points_at(self._joint[j], self._a[j], bi)
+        b2 = frames.points_at(self._joint[j], self._b[j], bi)
+        p1, p2 = segments_closest(a1, b1, a2, b2)
         d, n = _apart(p1, p2, self._r[self.first[cols]] + self._r[j])
         return d, n, p1, p2
 
@@ -194,11 +201,14 @@ def _centre(o: Obstacle) -> np.ndarray:
     return np.array(o.position, dtype=float)
 
 
-def _apart(p1: np.ndarray, p2: np.ndarray, radii: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def _apart(p1: np.ndarray, p2: np.ndarray, radii: np.ndarray, normal: bool = True):
     """Signed distance and unit normal (3, ...), from the second shape to the first, of two
-    round shapes whose axes' closest points are p1, p2 (3, ...); where the axes meet, x."""
+    round shapes whose axes' closest points are p1, p2 (3, ...); where the axes meet, x. The
+    normal is None unless asked."""
     v = p1 - p2
     length = np.sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2])
+    if not normal:
+        return length - radii, None
     apart = length > _TINY
     n = v / np.where(apart, length, 1.0)
     n[0] = np.where(apart, n[0], 1.0)

@@ -39,15 +39,25 @@ def scene(res, clear: bool):
     return (Sphere(tuple(ee[100] + lift), 0.05), Box(tuple(ee[50] + lift), (0.1, 0.1, 0.1)))
 
 
-def clearance_rows(task, obstacles, settings) -> tuple[list[list[str]], dict]:
+def clearance_rows(task, res, obstacles, settings) -> tuple[list[list[str]], dict]:
+    """µs per configuration of distances and of distances + Jacobians: rollout-like batches
+    (the plan's steps, every 10th, with 0.05 rad of noise: near the path, as rollouts are) and
+    scattered ones (0.5 rad around the start: more pairs come near)."""
     cl = Clearance(task.robot, task.joints, task.q_fixed, obstacles)
     rng = np.random.default_rng(0)
+    steps = res.q[::10]
     cases, sizes = {}, {}
     for B in settings["batches"]:
-        Q = task.start + rng.normal(size=(B, len(task.joints))) * 0.5
-        cases[f"distances/{B}"] = lambda Q=Q: cl.distances(Q)
-        cases[f"evaluate/{B}"] = lambda Q=Q: cl.evaluate(Q)
-        sizes[f"distances/{B}"] = sizes[f"evaluate/{B}"] = B
+        rollouts = -(-B // len(steps))
+        near = res.q[None, ::10] + 0.05 * rng.normal(size=(rollouts, *steps.shape))
+        batches = {
+            "rollouts": near.reshape(-1, len(task.joints))[:B],
+            "scattered": task.start + 0.5 * rng.normal(size=(B, len(task.joints))),
+        }
+        for what, Q in batches.items():
+            cases[f"{what}/{B} distances"] = lambda Q=Q: cl.distances(Q)
+            cases[f"{what}/{B} + Jacobians"] = lambda Q=Q: cl.evaluate(Q)
+            sizes[f"{what}/{B} distances"] = sizes[f"{what}/{B} + Jacobians"] = B
     samples = interleaved(cases, settings["repeats"], settings["target_s"])
     stats = {k: Stat.of(v).scaled(1e6 / sizes[k]) for k, v in samples.items()}
     rows = [[k, str(len(cl.pairs)), stats[k].text()] for k in cases]
@@ -157,7 +167,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--quick", action="store_true", help="fewer, shorter samples")
     args = parser.parse_args(argv)
     settings = (
-        {"repeats": 2, "target_s": 0.01, "batches": (100, 500), "brute_steps": 5, "plans": 1}
+        {"repeats": 2, "target_s": 0.01, "batches": (500,), "brute_steps": 5, "plans": 1}
         if args.quick
         else {
             "repeats": 5,
@@ -170,11 +180,11 @@ def main(argv: list[str] | None = None) -> int:
     task = ours.ur5_task()
     res = ap.plan(task, "ilwr-exact", seed=0)
     obstacles = scene(res, clear=True)
-    print("1. Clearance on the UR5, two obstacles (µs per configuration)")
-    rows, stats = clearance_rows(task, obstacles, settings)
-    print(table(["call/batch", "pairs", "µs per configuration"], rows))
+    print("1. Clearance on the UR5, two obstacles near the path (µs per configuration)")
+    rows, stats = clearance_rows(task, res, obstacles, settings)
+    print(table(["batch", "pairs", "µs per configuration"], rows))
     plan_s = plan_seconds(task, settings["plans"])
-    per = stats[f"distances/{settings['batches'][-1]}"].median * 1e-6
+    per = stats[f"rollouts/{settings['batches'][-1]} distances"].median * 1e-6
     print(f"\nilwr-pi2 plan without obstacles: {plan_s.text()} s")
     for steps in (20, 50):
         extra = ROLLOUTS * steps * per
