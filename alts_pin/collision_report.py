@@ -9,8 +9,9 @@ with depth 0.
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, fields
+from typing import ClassVar
 
 from .errors import ResultError
 from .pairs import Pair
@@ -18,8 +19,25 @@ from .pairs import Pair
 __all__ = ["CollisionReport", "CollisionSpan", "Contact", "SkippedPair"]
 
 
+class _Record:
+    """A frozen record that writes itself as a JSON dict and reads one back field by field,
+    each field with its reader (a ResultError names the first field that is wrong)."""
+
+    _readers: ClassVar[dict[str, Callable[[object, str], object]]] = {}
+    _optional: ClassVar[dict[str, object]] = {}  # fields older files may lack, and their value
+
+    def to_dict(self) -> dict:
+        return {f.name: _plain(getattr(self, f.name)) for f in fields(self)}  # type: ignore[arg-type]
+
+    @classmethod
+    def from_dict(cls, data: object, where: str = "collisions"):
+        d = _mapping(data, where, set(cls._readers), set(cls._optional))
+        values = {k: d.get(k, cls._optional.get(k)) for k in cls._readers}
+        return cls(**{k: read(values[k], f"{where}.{k}") for k, read in cls._readers.items()})
+
+
 @dataclass(frozen=True)
-class Contact:
+class Contact(_Record):
     """One pair at one step: signed `distance` (m) at time `t` (s, grid step `step`), and the
     nearest points (world, m) on the link (`point`) and on the other body (`other_point`)."""
 
@@ -35,31 +53,9 @@ class Contact:
         """How deep the two are into each other, in mm (0 when apart)."""
         return max(0.0, -1000.0 * self.distance)
 
-    def to_dict(self) -> dict:
-        return {
-            "pair": self.pair.to_dict(),
-            "distance": self.distance,
-            "t": self.t,
-            "step": self.step,
-            "point": list(self.point),
-            "other_point": list(self.other_point),
-        }
-
-    @classmethod
-    def from_dict(cls, data: object, where: str) -> Contact:
-        d = _mapping(data, where, {f.name for f in fields(cls)})
-        return cls(
-            pair=_pair(d["pair"], f"{where}.pair"),
-            distance=_number(d["distance"], f"{where}.distance"),
-            t=_number(d["t"], f"{where}.t"),
-            step=_count(d["step"], f"{where}.step"),
-            point=_point(d["point"], f"{where}.point"),
-            other_point=_point(d["other_point"], f"{where}.other_point"),
-        )
-
 
 @dataclass(frozen=True)
-class CollisionSpan:
+class CollisionSpan(_Record):
     """Consecutive steps `first_step`…`last_step` (times `start`…`end`, s) at which one pair is
     in collision, and its deepest contact there."""
 
@@ -78,52 +74,22 @@ class CollisionSpan:
         """`collision: link X with obstacle 2 at t = 1.23 s, 12 mm deep (1.10–1.40 s)`."""
         deep = self.deepest
         how = f"{deep.depth_mm:.0f} mm deep" if deep.distance < 0 else "in contact"
-        when = (
-            f"t = {self.start:.2f} s"
-            if self.first_step == self.last_step
-            else (f"{self.start:.2f}–{self.end:.2f} s")
-        )
+        when = f"{self.start:.2f}–{self.end:.2f} s"
+        if self.first_step == self.last_step:
+            when = f"t = {self.start:.2f} s only"
         return f"collision: {self.pair.label} at t = {deep.t:.2f} s, {how} ({when})"
-
-    def to_dict(self) -> dict:
-        return {
-            "first_step": self.first_step,
-            "last_step": self.last_step,
-            "start": self.start,
-            "end": self.end,
-            "deepest": self.deepest.to_dict(),
-        }
-
-    @classmethod
-    def from_dict(cls, data: object, where: str) -> CollisionSpan:
-        d = _mapping(data, where, {f.name for f in fields(cls)})
-        return cls(
-            first_step=_count(d["first_step"], f"{where}.first_step"),
-            last_step=_count(d["last_step"], f"{where}.last_step"),
-            start=_number(d["start"], f"{where}.start"),
-            end=_number(d["end"], f"{where}.end"),
-            deepest=Contact.from_dict(d["deepest"], f"{where}.deepest"),
-        )
 
 
 @dataclass(frozen=True)
-class SkippedPair:
+class SkippedPair(_Record):
     """A pair not checked, and why (alts_pin/pairs.py)."""
 
     pair: Pair
     reason: str
 
-    def to_dict(self) -> dict:
-        return {"pair": self.pair.to_dict(), "reason": self.reason}
-
-    @classmethod
-    def from_dict(cls, data: object, where: str) -> SkippedPair:
-        d = _mapping(data, where, {"pair", "reason"})
-        return cls(_pair(d["pair"], f"{where}.pair"), _text(d["reason"], f"{where}.reason"))
-
 
 @dataclass(frozen=True)
-class CollisionReport:
+class CollisionReport(_Record):
     """The exact check of a trajectory: `verified` False (and `note` why) when the robot has no
     collision geometry to check; `closest` the least distance over every pair and step (None
     when no pair is checked); `collisions` every step range in collision, per pair."""
@@ -135,7 +101,7 @@ class CollisionReport:
     skipped: tuple[SkippedPair, ...]
     closest: Contact | None
     collisions: tuple[CollisionSpan, ...]
-    #: exact distance computations the check made (the broad phase skipped the others)
+    #: coal queries the check made (distances, hull distances, collision tests)
     exact_queries: int = 0
 
     @property
@@ -159,43 +125,6 @@ class CollisionReport:
             lines.append(f"collision: {len(spans) - limit} more step ranges in collision")
         return lines
 
-    def to_dict(self) -> dict:
-        return {
-            "verified": self.verified,
-            "note": self.note,
-            "steps": self.steps,
-            "pairs": [p.to_dict() for p in self.pairs],
-            "skipped": [s.to_dict() for s in self.skipped],
-            "closest": None if self.closest is None else self.closest.to_dict(),
-            "collisions": [c.to_dict() for c in self.collisions],
-            "exact_queries": self.exact_queries,
-        }
-
-    @classmethod
-    def from_dict(cls, data: object, where: str = "collisions") -> CollisionReport:
-        """The report of `to_dict`; ResultError naming the field that is missing or wrong."""
-        d = _mapping(data, where, {f.name for f in fields(cls)}, optional={"exact_queries"})
-        verified = d["verified"]
-        if not isinstance(verified, bool):
-            raise ResultError(f"{where}.verified: expected true or false, got {verified!r}")
-        closest = d["closest"]
-        return cls(
-            verified=verified,
-            note=_text(d["note"], f"{where}.note"),
-            steps=_count(d["steps"], f"{where}.steps"),
-            pairs=tuple(_pair(p, f"{where}.pairs[{k}]") for k, p in _items(d, "pairs", where)),
-            skipped=tuple(
-                SkippedPair.from_dict(s, f"{where}.skipped[{k}]")
-                for k, s in _items(d, "skipped", where)
-            ),
-            closest=None if closest is None else Contact.from_dict(closest, f"{where}.closest"),
-            collisions=tuple(
-                CollisionSpan.from_dict(c, f"{where}.collisions[{k}]")
-                for k, c in _items(d, "collisions", where)
-            ),
-            exact_queries=_count(d.get("exact_queries", 0), f"{where}.exact_queries"),
-        )
-
 
 # ---- reading back, field by field --------------------------------------------------------
 def _mapping(data: object, where: str, keys: set[str], optional: set[str] = frozenset()) -> Mapping:
@@ -210,11 +139,12 @@ def _mapping(data: object, where: str, keys: set[str], optional: set[str] = froz
     return data
 
 
-def _items(d: Mapping, key: str, where: str) -> list[tuple[int, object]]:
-    value = d[key]
-    if not isinstance(value, list):
-        raise ResultError(f"{where}.{key}: expected a list, got {type(value).__name__}")
-    return list(enumerate(value))
+def _plain(value: object) -> object:
+    if isinstance(value, (_Record, Pair)):
+        return value.to_dict()
+    if isinstance(value, tuple):
+        return [_plain(v) for v in value]
+    return value
 
 
 def _number(x: object, where: str) -> float:
@@ -235,6 +165,12 @@ def _text(x: object, where: str) -> str:
     return x
 
 
+def _flag(x: object, where: str) -> bool:
+    if not isinstance(x, bool):
+        raise ResultError(f"{where}: expected true or false, got {x!r}")
+    return x
+
+
 def _point(x: object, where: str) -> tuple[float, float, float]:
     if not isinstance(x, list) or len(x) != 3:
         raise ResultError(f"{where}: expected 3 numbers, got {x!r}")
@@ -242,18 +178,54 @@ def _point(x: object, where: str) -> tuple[float, float, float]:
     return (a, b, c)
 
 
+def _maybe(read: Callable[[object, str], object]) -> Callable[[object, str], object]:
+    return lambda x, where: None if x is None else read(x, where)
+
+
+def _listed(read: Callable[[object, str], object]) -> Callable[[object, str], tuple]:
+    def out(x: object, where: str) -> tuple:
+        if not isinstance(x, list):
+            raise ResultError(f"{where}: expected a list, got {type(x).__name__}")
+        return tuple(read(v, f"{where}[{k}]") for k, v in enumerate(x))
+
+    return out
+
+
 def _pair(data: object, where: str) -> Pair:
     d = _mapping(data, where, {"link", "geometry", "other", "other_geometry", "obstacle"})
-    obstacle = d["obstacle"]
-    if obstacle is not None:
-        obstacle = _count(obstacle, f"{where}.obstacle")
-    other_geometry = d["other_geometry"]
-    if other_geometry is not None:
-        other_geometry = _text(other_geometry, f"{where}.other_geometry")
     return Pair(
         link=_text(d["link"], f"{where}.link"),
         geometry=_text(d["geometry"], f"{where}.geometry"),
         other=_text(d["other"], f"{where}.other"),
-        other_geometry=other_geometry,
-        obstacle=obstacle,
+        other_geometry=_maybe(_text)(d["other_geometry"], f"{where}.other_geometry"),
+        obstacle=_maybe(_count)(d["obstacle"], f"{where}.obstacle"),
     )
+
+
+Contact._readers = {
+    "pair": _pair,
+    "distance": _number,
+    "t": _number,
+    "step": _count,
+    "point": _point,
+    "other_point": _point,
+}
+CollisionSpan._readers = {
+    "first_step": _count,
+    "last_step": _count,
+    "start": _number,
+    "end": _number,
+    "deepest": Contact.from_dict,
+}
+SkippedPair._readers = {"pair": _pair, "reason": _text}
+CollisionReport._readers = {
+    "verified": _flag,
+    "note": _text,
+    "steps": _count,
+    "pairs": _listed(_pair),
+    "skipped": _listed(SkippedPair.from_dict),
+    "closest": _maybe(Contact.from_dict),
+    "collisions": _listed(CollisionSpan.from_dict),
+    "exact_queries": _count,
+}
+CollisionReport._optional = {"exact_queries": 0}

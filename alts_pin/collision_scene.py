@@ -18,15 +18,16 @@ import pinocchio as pin
 
 from .kinematics import BatchKinematics
 from .obstacles import Obstacle
+from .pairs import Pair
 from .robot import Robot
 
-__all__ = ["CollisionScene"]
+__all__ = ["CollisionScene", "mesh_hulls", "pair_indices", "scene_geometry"]
 
 _HULLS: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
 _TRIANGLES: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
 
 
-def _hulls(robot: Robot) -> list:
+def mesh_hulls(robot: Robot) -> list:
     """Per geometry object of the robot's collision model: its mesh's convex hull (a coal
     ConvexBase), or None where it is not a mesh. Built once per robot."""
     if robot not in _HULLS:
@@ -44,6 +45,35 @@ def _hulls(robot: Robot) -> list:
                 out.append(None)
         _HULLS[robot] = out
     return _HULLS[robot]
+
+
+def scene_geometry(
+    geometry: pin.GeometryModel,
+    obstacles: Sequence[Obstacle],
+    pairs: Sequence[tuple[int, int]],
+    shapes: Sequence[object | None] = (),
+) -> pin.GeometryModel:
+    """A copy of the robot's `geometry` with the obstacles added (index ngeoms + k, named
+    `obstacle_k` from 1, on the universe) and one collision pair per (i, j), in that order;
+    `shapes[i]`, where given and not None, replaces object i's shape (a mesh's hull)."""
+    out = pin.GeometryModel()
+    for i, g in enumerate(geometry.geometryObjects):
+        shape = shapes[i] if i < len(shapes) and shapes[i] is not None else g.geometry
+        out.addGeometryObject(pin.GeometryObject(g.name, g.parentJoint, g.placement, shape))
+    for k, o in enumerate(obstacles):
+        out.addGeometryObject(pin.GeometryObject(f"obstacle_{k + 1}", 0, o.placement, o.geometry()))
+    for i, j in pairs:
+        out.addCollisionPair(pin.CollisionPair(i, j))
+    return out
+
+
+def pair_indices(geometry: pin.GeometryModel, pairs: Sequence[Pair]) -> list[tuple[int, int]]:
+    """The (i, j) of `scene_geometry` for each Pair, from the geometry objects' names."""
+    index = {g.name: k for k, g in enumerate(geometry.geometryObjects)}
+    n = geometry.ngeoms
+    return [
+        (index[p.geometry], index[p.other_geometry] if p.is_self else n + p.obstacle) for p in pairs
+    ]
 
 
 def _triangles(robot: Robot, index: int) -> np.ndarray:
@@ -81,20 +111,11 @@ class CollisionScene:
         candidates: Sequence[tuple],
     ) -> None:
         self.robot, self.kin, self.model = robot, kin, robot.model
-        hulls = _hulls(robot)
-        exact, hull = geometry.copy(), pin.GeometryModel()
-        for g, h in zip(geometry.geometryObjects, hulls, strict=True):
-            shape = g.geometry if h is None else h
-            hull.addGeometryObject(pin.GeometryObject(g.name, g.parentJoint, g.placement, shape))
-        for k, o in enumerate(obstacles):
-            for gm in (exact, hull):
-                gm.addGeometryObject(
-                    pin.GeometryObject(f"obstacle_{k + 1}", 0, o.placement, o.geometry())
-                )
+        hulls = mesh_hulls(robot)
+        index_pairs = [(i, j) for i, j, _ in candidates]
+        exact = scene_geometry(geometry, obstacles, index_pairs)
+        hull = scene_geometry(geometry, obstacles, index_pairs, hulls)
         n = geometry.ngeoms
-        for i, j, _ in candidates:
-            for gm in (exact, hull):
-                gm.addCollisionPair(pin.CollisionPair(i, j))
         self._models = (exact, hull)
         self._data = [self.model.createData(), self.model.createData()]
         self._geometry_data = [pin.GeometryData(exact), pin.GeometryData(hull)]

@@ -26,6 +26,7 @@ from timer import Stat, interleaved, num, table
 import alts_pin as ap
 from alts_pin.clearance import Clearance
 from alts_pin.collision import check_collisions
+from alts_pin.collision_scene import mesh_hulls, pair_indices, scene_geometry
 from alts_pin.obstacles import Box, Sphere
 
 ROLLOUTS = 2505  # a plan's rollouts (the learners' budget)
@@ -107,14 +108,8 @@ def check_rows(task, res, settings) -> list[list[str]]:
 
 def _brute_force_seconds(robot, task, res, obstacles, report, steps: int) -> float:
     """Seconds per step of computeDistances over the report's pairs (on `steps` steps)."""
-    gm = robot.collision_model.copy()
-    index = {g.name: k for k, g in enumerate(gm.geometryObjects)}
-    n = gm.ngeoms
-    for k, o in enumerate(obstacles):
-        gm.addGeometryObject(pin.GeometryObject(f"o{k}", 0, o.placement, o.geometry()))
-    for p in report.pairs:
-        other = index[p.other_geometry] if p.is_self else n + p.obstacle
-        gm.addCollisionPair(pin.CollisionPair(index[p.geometry], other))
+    meshes = robot.collision_model
+    gm = scene_geometry(meshes, obstacles, pair_indices(meshes, report.pairs))
     gd, data = pin.GeometryData(gm), robot.model.createData()
     qm = robot.model_q(robot.full_configurations(task.joints, res.q, task.q_fixed))
     pick = np.linspace(0, len(qm) - 1, steps).astype(int)
@@ -126,27 +121,18 @@ def _brute_force_seconds(robot, task, res, obstacles, report, steps: int) -> flo
 
 def query_rows(task, res, obstacles) -> list[list[str]]:
     """µs per coal distance query, by kind of pair, over the plan's steps."""
-    from alts_pin.collision_scene import _hulls
-
     robot = task.robot
-    hulls = _hulls(robot)
+    hulls = mesh_hulls(robot)
     base = robot.collision_model
     kinds = {"mesh–mesh": [], "mesh–primitive": [], "hull–hull": [], "hull–primitive": []}
-    models = {}
-    for name, use_hull in (("mesh", False), ("hull", True)):
-        gm = pin.GeometryModel()
-        for g, h in zip(base.geometryObjects, hulls, strict=True):
-            shape = h if use_hull and h is not None else g.geometry
-            gm.addGeometryObject(pin.GeometryObject(g.name, g.parentJoint, g.placement, shape))
-        for k, o in enumerate(obstacles):
-            gm.addGeometryObject(pin.GeometryObject(f"o{k}", 0, o.placement, o.geometry()))
-        n = base.ngeoms
-        for i in range(1, n - 1):  # the moving meshes against the obstacles
-            for k in range(len(obstacles)):
-                gm.addCollisionPair(pin.CollisionPair(i, n + k))
-        for i in range(3, n - 1):  # the base's mesh against the meshes of the arm beyond it
-            gm.addCollisionPair(pin.CollisionPair(0, i))
-        models[name] = gm
+    n = base.ngeoms
+    # the moving meshes against the obstacles; the base's mesh against the arm beyond it
+    pairs = [(i, n + k) for i in range(1, n - 1) for k in range(len(obstacles))]
+    pairs += [(0, i) for i in range(3, n - 1)]
+    models = {
+        "mesh": scene_geometry(base, obstacles, pairs),
+        "hull": scene_geometry(base, obstacles, pairs, hulls),
+    }
     qm = robot.model_q(robot.full_configurations(task.joints, res.q, task.q_fixed))
     data = robot.model.createData()
     for name, gm in models.items():

@@ -8,6 +8,7 @@ import pytest
 
 import alts_pin as ap
 from alts_pin.clearance import Clearance
+from alts_pin.collision_scene import pair_indices, scene_geometry
 from alts_pin.errors import TaskError
 from alts_pin.obstacles import parse_obstacle
 from alts_pin.proximity import CapsulePairs
@@ -90,14 +91,8 @@ def test_distances_are_coals_below_the_margin_and_bounds_above(ur5):
 
 def test_capsule_distances_never_exceed_the_collision_geometry(ur5):
     robot, task, cl = ur5
-    gm = robot.collision_model.copy()
-    index = {g.name: k for k, g in enumerate(gm.geometryObjects)}
-    n = gm.ngeoms
-    for k, o in enumerate(OBSTACLES):
-        gm.addGeometryObject(pin.GeometryObject(f"o{k}", 0, o.placement, o.geometry()))
-    for p in cl.pairs:
-        other = index[p.other_geometry] if p.is_self else n + p.obstacle
-        gm.addCollisionPair(pin.CollisionPair(index[p.geometry], other))
+    meshes = robot.collision_model
+    gm = scene_geometry(meshes, OBSTACLES, pair_indices(meshes, cl.pairs))
     gd, data = pin.GeometryData(gm), robot.model.createData()
     Q = _configurations(task, 6, 1)
     d = cl.distances(Q)

@@ -10,6 +10,7 @@ import pytest
 import alts_pin as ap
 from alts_pin.collision import check_collisions
 from alts_pin.collision_report import CollisionReport
+from alts_pin.collision_scene import pair_indices, scene_geometry
 from alts_pin.errors import ResultError, TaskError
 from alts_pin.obstacles import parse_obstacle
 from alts_pin.urdfgen import planar_urdf
@@ -17,14 +18,9 @@ from alts_pin.urdfgen import planar_urdf
 
 def _brute_force(robot, task, q, obstacles, report):
     """computeDistances on the collision model with the report's pairs: (steps, pairs) in m."""
-    gm = robot.collision_model.copy()
-    index = {g.name: k for k, g in enumerate(gm.geometryObjects)}
-    n = gm.ngeoms
-    for k, o in enumerate(obstacles):
-        gm.addGeometryObject(pin.GeometryObject(f"obstacle {k}", 0, o.placement, o.geometry()))
-    for p in report.pairs:
-        other = index[p.other_geometry] if p.is_self else n + p.obstacle
-        gm.addCollisionPair(pin.CollisionPair(index[p.geometry], other))
+    gm = scene_geometry(
+        robot.collision_model, obstacles, pair_indices(robot.collision_model, report.pairs)
+    )
     gd, data = pin.GeometryData(gm), robot.model.createData()
     out = np.empty((len(q), len(report.pairs)))
     for s, qm in enumerate(robot.model_q(robot.full_configurations(task.joints, q, task.q_fixed))):
