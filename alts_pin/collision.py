@@ -124,36 +124,42 @@ def _narrow_phase(scene: CollisionScene, bound: np.ndarray):
             colliding.add((step, k))
             distance(step, k)
             exact[step, k] = (inside, *exact[step, k][1:])
-    width = bound.shape[1]
-    everything = [(float(b), at) for at, b in enumerate(bound.ravel().tolist())]
-    _least(scene, distance, hull_distance, everything, width)
+    width, flat = bound.shape[1], bound.ravel()
+    if np.isfinite(flat).any():
+        # The exact distance where the bound is least bounds the answer from above: only the
+        # entries below it can hold the least distance.
+        first = int(np.argmin(flat))
+        above = min(distance(*divmod(first, width)), 0.0 if colliding else np.inf)
+        near = np.flatnonzero(flat <= above) if np.isfinite(above) else np.arange(flat.size)
+        _least(scene, distance, hull_distance, flat[near], near, width)
     for k, run in _runs(colliding):
-        _least(
-            scene,
-            distance,
-            hull_distance,
-            [(float(bound[s, k]), s * width + k) for s in run],
-            width,
-        )
+        _least(scene, distance, hull_distance, bound[run, k], run * width + k, width)
     colliding |= {key for key, (d, _, _) in exact.items() if d <= 0.0}
     return exact, colliding, len(exact) + len(hull) + tests
 
 
-def _least(scene, distance, hull_distance, keyed: list, width: int) -> float:
-    """Best-first: the least exact distance among the flat (step, pair) indices of `keyed`,
-    given as (capsule bound, index); returns it."""
-    # Entries (bound, stage, index): stage 0 a capsule bound, 1 a hull's, 2 an exact distance.
-    heap = [(b, 0, at) for b, at in keyed]
-    heapq.heapify(heap)
-    while heap:
-        b, stage, at = heapq.heappop(heap)
-        if stage == 2:
-            return b
-        step, k = divmod(at, width)
-        if stage == 0 and scene.is_mesh(k):
-            heapq.heappush(heap, (max(b, hull_distance(step, k)), 1, at))
+def _least(scene, distance, hull_distance, bounds: np.ndarray, at: np.ndarray, width: int):
+    """Best-first: the least exact distance among the flat (step, pair) indices `at` whose
+    capsule bounds are `bounds`; returns it. The bounds are taken in increasing order from a
+    sorted array; the entries refined (to a hull's distance, or an exact one) wait in a heap."""
+    order = np.argsort(bounds, kind="stable")
+    bounds, at = bounds[order].tolist(), at[order].tolist()
+    heap: list = []  # (bound, exact?, index)
+    nxt = 0
+    while nxt < len(bounds) or heap:
+        if heap and (nxt == len(bounds) or heap[0][0] <= bounds[nxt]):
+            b, is_exact, index = heapq.heappop(heap)
+            if is_exact:
+                return b
+            heapq.heappush(heap, (distance(*divmod(index, width)), True, index))
+            continue
+        b, index = bounds[nxt], at[nxt]
+        nxt += 1
+        step, k = divmod(index, width)
+        if scene.is_mesh(k):
+            heapq.heappush(heap, (max(b, hull_distance(step, k)), False, index))
         else:
-            heapq.heappush(heap, (distance(step, k), 2, at))
+            heapq.heappush(heap, (distance(step, k), True, index))
     return np.inf
 
 

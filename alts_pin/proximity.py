@@ -142,16 +142,15 @@ class CapsulePairs:
         x2[:, :, self_] = centres[:, :, self._other[self_]]
         d, n = _apart(x1, x2, self._radii, normal=jacobian)
         near = d < self.horizon
+        ends = self._ends(frames, near.mean() if near.size else 0.0)
         for group, kernel in zip(self._groups, (self._round, self._box, self._self), strict=True):
             hit = np.flatnonzero(near[:, group].ravel())
             if not hit.size:
                 continue
             bi, k = np.divmod(hit, group.size)  # configuration, position in the group
             cols = group[k]
-            i = self.first[cols]
-            a1 = frames.points_at(self._joint[i], self._a[i], bi)
-            b1 = frames.points_at(self._joint[i], self._b[i], bi)
-            dd, nn, p1, p2 = kernel(a1, b1, frames, bi, cols, k)
+            a1, b1 = ends(self.first[cols], bi)
+            dd, nn, p1, p2 = kernel(a1, b1, ends, bi, cols, k)
             d[bi, cols] = dd
             if jacobian:
                 n[:, bi, cols], x1[:, bi, cols], x2[:, bi, cols] = nn, p1, p2
@@ -164,13 +163,24 @@ class CapsulePairs:
             )
         return d, J
 
+    def _ends(self, frames, share: float):
+        """ends(capsules (m,), configurations (m,)) -> the capsules' ends a, b (3, m) there:
+        gathered from all of them where most pairs are near, else computed one by one."""
+        if share > 0.2:
+            a, b = frames.points(self._joint, self._a), frames.points(self._joint, self._b)
+            return lambda i, bi: (a[:, bi, i], b[:, bi, i])
+        return lambda i, bi: (
+            frames.points_at(self._joint[i], self._a[i], bi),
+            frames.points_at(self._joint[i], self._b[i], bi),
+        )
+
     # Exact kernels on the near elements, (3, m) arrays: (d, n, point on 1, point on 2).
-    def _round(self, a1, b1, frames, bi, cols, k):
+    def _round(self, a1, b1, ends, bi, cols, k):
         p1, p2 = segments_closest(a1, b1, self._oa[:, k], self._ob[:, k])
         d, n = _apart(p1, p2, self._r[self.first[cols]] + self._or[k])
         return d, n, p1, p2
 
-    def _box(self, a1, b1, frames, bi, cols, k):
+    def _box(self, a1, b1, ends, bi, cols, k):
         R, c, h = self._bR[:, :, k], self._bc[:, k], self._bh[:, k]
         point, sdf, grad = segment_box(a1, b1, R, c, h)
         r = self._r[self.first[cols]]
@@ -179,10 +189,9 @@ class CapsulePairs:
             d = np.where(d > 0, d, np.minimum(d, -slab_depth(a1, b1, r, R, c, h)))
         return d, grad, point, point - grad * sdf
 
-    def _self(self, a1, b1, frames, bi, cols, k):
+    def _self(self, a1, b1, ends, bi, cols, k):
         j = self._other[cols]
-        a2 = frames.points_at(self._joint[j], self._a[j], bi)
-        b2 = frames.points_at(self._joint[j], self._b[j], bi)
+        a2, b2 = ends(j, bi)
         p1, p2 = segments_closest(a1, b1, a2, b2)
         d, n = _apart(p1, p2, self._r[self.first[cols]] + self._r[j])
         return d, n, p1, p2
