@@ -86,20 +86,22 @@ def check_rows(task, res, settings) -> list[list[str]]:
         t0 = time.perf_counter()
         report = check_collisions(cold, task.joints, res.t, res.q, task.q_fixed, obstacles)
         first = time.perf_counter() - t0
-        warm = []
+        warm, cpu = [], []
         for _ in range(settings["repeats"]):
-            t0 = time.perf_counter()
+            t0, c0 = time.perf_counter(), time.process_time()
             check_collisions(robot, task.joints, res.t, res.q, task.q_fixed, obstacles)
             warm.append(time.perf_counter() - t0)
+            cpu.append(time.process_time() - c0)
         brute = _brute_force_seconds(robot, task, res, obstacles, report, settings["brute_steps"])
         near = min((c.deepest.distance for c in report.collisions), default=report.min_clearance)
         rows.append(
             [
-                f"{what}: {len(report.collisions)} spans, min {1000 * near:.1f} mm",
+                f"{what}: {len(report.collisions)} spans, closest {1000 * near:.1f} mm",
                 str(len(report.pairs)),
                 str(report.exact_queries),
                 num(first),
                 Stat.of(warm).text(),
+                Stat.of(cpu).text(),
                 num(brute * len(res.t)),
             ]
         )
@@ -180,7 +182,8 @@ def main(argv: list[str] | None = None) -> int:
             f"-> {ratio:.2f}x the plan without obstacles"
         )
     print("\n2. check_collisions, UR5, 501 steps, two obstacles, self-collision on (s)")
-    heads = ["plan vs obstacles", "pairs", "coal queries", "cold", "warm", "computeDistances"]
+    heads = ["plan vs obstacles", "pairs", "coal queries", "cold", "warm", "warm, CPU"]
+    heads.append("computeDistances")
     print(table(heads, check_rows(task, res, settings)))
     print("\n3. One coal distance query (µs, median over the plan's steps)")
     print(table(["pair", "queries", "µs"], query_rows(task, res, scene(res, clear=False))))
