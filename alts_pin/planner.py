@@ -80,15 +80,25 @@ METHODS = {
 LEARNING = tuple(name for name, m in METHODS.items() if m.solver == "pi2")
 
 
+#: With an end at rest held exactly (`rest`), τ_x is at least this many steps: the spring's Euler
+#: step then damps at most a quarter of the velocity (c·dt = α_x dt / τ_x ≤ 0.25); at c·dt = 1
+#: (τ_x = T/4 on a 100-step grid) it damps all of it, q̇_N follows from q_N and the two end
+#: constraints are one.
+REST_TAU_STEPS = 100
+
+
 def make_dmp(kind: str, task: Task, config: Config) -> DMP:
-    """The DMP for a task: phase time base τ = duration, transformation τ_x = duration / 4, the
-    config's gating and goal system."""
+    """The DMP for a task: phase time base τ = duration, transformation τ_x = duration / 4 (with
+    an exact end at rest, at least REST_TAU_STEPS steps), the config's gating and goal system."""
+    tau_x = config.tau_x or task.duration / 4
+    if config.tau_x is None and config.rest:
+        tau_x = max(tau_x, REST_TAU_STEPS * task.dt)
     return DMP(
         kind,
         task.duration,
         task.dt,
         tau=config.tau or task.duration,
-        tau_x=config.tau_x or task.duration / 4,
+        tau_x=tau_x,
         alpha_x=config.alpha_x,
         rho=config.rho,
         alpha_h=config.alpha_h,

@@ -51,7 +51,8 @@ def _task(path, **kw):
 
 def test_every_exceeded_limit_of_a_joint_is_listed_not_only_the_worst(arm):
     task = _task(arm)
-    res = ap.plan(task, "ilwr-exact", acceleration_limit=50.0)
+    # the paper's formulation: its plan of this task is the one these numbers were read from
+    res = ap.plan(task, "ilwr-exact", acceleration_limit=50.0, profile="eq31")
     q1 = next(j for j in res.limits.joints if j.joint == "q1")
     # independently from the trajectory: q1 passes π, runs past 2 rad/s and 50 rad/s²
     assert res.q[:, 0].max() - np.pi == pytest.approx(0.109, abs=0.005)
@@ -197,7 +198,7 @@ def test_show_strict_judges_files_written_before_the_complete_verdict(slack_arm,
 def test_the_page_and_the_notebook_show_the_verdict(arm):
     from alts_pin import viz
 
-    res = ap.plan(_task(arm), "ilwr-exact")
+    res = ap.plan(_task(arm), "ilwr-exact", profile="eq31")
     cell = res._repr_html_()
     assert cell.index("verdict: NOT OK") < cell.index("cost ")
     assert cell.count("<li>") == len(res.warnings) >= 4

@@ -9,18 +9,20 @@ import sys
 import numpy as np
 
 from .. import demo as demo_mod
+from ..chains import held_notes
 from ..core.config import PROFILES, Config
 from ..paper.grid import TASKS
 from ..paper.presets import DEFAULT_VIA_TIME, paper_task
 from ..planner import METHODS, plan
 from ..tasks import Task, make_task, via_pairs
 from ..urdf import load_robot
-from .base import PROG, UsageError
+from .base import UsageError
 from .common import (
     add_package_dir,
     add_view_options,
     planner_options,
     print_result,
+    say_verdict,
     view,
 )
 from .outputs import add_output_options, check_outputs, write_outputs
@@ -187,14 +189,9 @@ def run(args: argparse.Namespace) -> int:
             **options,
         )
     print_result(result)
-    for text in result.warnings:
-        print(f"{PROG}: warning: {text}", file=sys.stderr)
     write_outputs(result, task, args)
     code = view(result, args, task.robot)
-    if args.strict and not result.ok:
-        print(f"{PROG}: error: the plan is not safe to run as it is (--strict)", file=sys.stderr)
-        return 3
-    return code
+    return say_verdict(result, args.strict) or code
 
 
 @contextlib.contextmanager
@@ -291,6 +288,8 @@ def _print_task(task: Task) -> None:
         idx = r.joint_indices(fixed)
         held = ", ".join(f"{j} = {v:g}" for j, v in zip(fixed, task.q_fixed[idx], strict=True))
         print(f"held joints: {held}")
+    for note in held_notes(r, task.joints):
+        print(note)
     if r.name == "ur5" and r.model.existFrame("base"):
         print("(the paper gives UR5 points in the URDF's base frame: (-x, -y, z) of these)")
     rows = [("start", 0.0, task.start, None)]

@@ -45,15 +45,23 @@ class Constraints:
         m = np.concatenate(blocks, axis=1)  # (D, R, 1+P)
         rows, offset = m[..., 1:], m[..., 0]
         u, s, vt = np.linalg.svd(rows, full_matrices=True)  # rows (D, R, P): vt (D, P, P)
-        n_rows = rows.shape[1]
-        if n_rows >= rows.shape[2] or np.any(s[:, -1] <= RANK_TOL * s[:, 0]):
+        n_par = rows.shape[2]
+        keep = s > RANK_TOL * s[:, :1]
+        rank = int(keep.sum(axis=1).max())  # a joint with fewer keeps the others' null space
+        inv = np.where(keep, 1.0 / np.where(keep, s, 1.0), 0.0)
+        # dependent rows (a step too coarse for the spring: q_N then fixes q̇_N) are fine when
+        # they agree; rows the weights cannot meet, or too many of them, are the task's fault
+        meets = np.einsum("drk,dk,dk->dr", u[..., : s.shape[1]], keep, np.einsum(
+            "drk,dr->dk", u[..., : s.shape[1]], offset))  # fmt: skip
+        far = np.abs(meets - offset).max(axis=1) > 1e-9 * (1 + np.abs(offset).max(axis=1))
+        if rank >= n_par or far.any():
             raise TaskError(
-                f"the policy cannot meet its {n_rows} constraints (vias, end at rest) with "
-                f"{rows.shape[2]} weights per joint: use more kernels (--basis), soft vias "
+                f"the policy cannot meet its {rows.shape[1]} constraints (vias, end at rest) "
+                f"with {n_par} weights per joint: use more kernels (--basis), soft vias "
                 "(--set vias=soft) or move the via points away from the ends of the motion"
             )
-        pinv = np.einsum("dpr,dr,dsr->dps", vt[:, :n_rows].transpose(0, 2, 1), 1.0 / s, u)
-        null = np.ascontiguousarray(vt[:, n_rows:].transpose(0, 2, 1))
+        pinv = np.einsum("dpr,dr,dsr->dps", vt[:, : s.shape[1]].transpose(0, 2, 1), inv, u)
+        null = np.ascontiguousarray(vt[:, rank:].transpose(0, 2, 1))
         return cls(rows, offset, pinv, null)
 
     @property
