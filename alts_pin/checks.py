@@ -98,7 +98,7 @@ def verdict(
     """The limit check, whether the plan is ok (every limit held, every moving joint's speed
     checked, every via within tolerance), and a warning for each exceeded limit of each joint,
     each unverified joint and each missed via."""
-    tol_rad, tol_mm = _tolerance(via_tolerance)
+    tol_rad, tol_mm = tolerance(via_tolerance)
     check = check_limits(
         task.robot,
         task.joints,
@@ -121,7 +121,7 @@ def verdict(
     return _limits_part(check), not warnings, warnings
 
 
-def _tolerance(via_tolerance: object) -> tuple[float, float]:
+def tolerance(via_tolerance: object) -> tuple[float, float]:
     try:
         rad, mm = (float(x) for x in via_tolerance)  # type: ignore[union-attr]
     except (TypeError, ValueError):

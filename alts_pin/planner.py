@@ -1,5 +1,6 @@
 """`plan(task, method, seed, **options) -> Result`: composes the learning core with a task."""
 
+import functools
 import numbers
 import time
 from collections.abc import Callable
@@ -22,6 +23,7 @@ from .core.optimum import optimum
 from .core.problem import Learned, Problem, Targets
 from .errors import ConfigError, TaskError
 from .files import sha256_of
+from .reach import Reach, check_vias
 from .result import (
     BasisTrial,
     Cost,
@@ -161,17 +163,22 @@ def plan(
         problem = problem_of(task, config, dmp)
         warnings = _unreachable_vias(task, problem.scale)
         basis = dmp.initial_basis(task.n_joints, config.basis)
+        # before any learning: vias the basis cannot reach; the optimum serves the certificate
+        reach = check_vias(task, dmp, problem, basis, checks.tolerance(via_tolerance)[0])
+        warnings += reach.warnings
         demo_q, w = _imitate(dmp, task, basis, demo, config)
         rng = np.random.default_rng(seed)
         if m.solver == "exact":
-            out = exact.solve(dmp, problem, basis, w, config, rng, m.basis_learning)
+            out = exact.solve(
+                dmp, problem, basis, w, config, rng, m.basis_learning, known=reach.optimum
+            )
         else:
             tick = None if progress is None else lambda u: progress(u, config.updates)
             out = learn(dmp, problem, basis, w, config, rng, m.dual, m.basis_learning, tick)
         plan_s = time.perf_counter() - t0
         fin = out.final
         checks.check_trajectory(task, fin.q[0].T, fin.qd[0].T, fin.qdd[0].T)
-        optimality = certificate(dmp, problem, out)  # timed apart: not part of plan_s
+        optimality = certificate(dmp, problem, out, reach)  # timed apart: not in plan_s
     res = _result(task, method, seed, config, dmp, out, demo_q, plan_s, warnings, optimality)
     res.limits, res.ok, unsafe = checks.verdict(
         task,
@@ -195,17 +202,26 @@ def _seed(seed: object) -> int:
     return int(seed)
 
 
-def certificate(dmp: DMP, problem: Problem, out: Learned) -> Optimality:
+def certificate(dmp: DMP, problem: Problem, out: Learned, reach: Reach | None = None):
     """How good a learned policy is: its cost against J* of its final basis (`core.optimum`)
     and that against the any-trajectory bound (`core.bound`), both with the basis's basis term,
     so that cost ≥ optimum ≥ bound compare like with like; and how smooth it is: its Σ q̈²
-    against the rest-to-rest minimum through the same points (`core.bound.rest_to_rest`)."""
+    against the rest-to-rest minimum through the same points (`core.bound.rest_to_rest`).
+    What the via check before planning computed (`reach`) is reused."""
     t0 = time.perf_counter()
-    opt = out.optimum or optimum(dmp, out.basis, problem)  # the exact methods solved it
+    opt = out.optimum  # the exact methods solved it
+    if opt is None and reach is not None and reach.basis is out.basis:
+        opt = reach.optimum  # the learner kept its basis: J* was solved before it started
+    if opt is None:
+        opt = optimum(dmp, out.basis, problem)
     basis_term = opt.terms.get("basis", 0.0)
     lower = bound(dmp, problem).total + basis_term
     cost = float(out.final.total[0])
-    smooth = rest_to_rest(problem.x0, problem.targets, dmp.n_steps, dmp.dt)
+    smooth = (
+        reach.smooth
+        if reach is not None
+        else rest_to_rest(problem.x0, problem.targets, dmp.n_steps, dmp.dt)
+    )
     qdd = out.final.qdd[0, :, : dmp.n_steps]
     acceleration = float(np.einsum("dt,dt->", qdd, qdd))
     return Optimality(
@@ -218,8 +234,16 @@ def certificate(dmp: DMP, problem: Problem, out: Learned) -> Optimality:
         seconds=time.perf_counter() - t0,
         acceleration=acceleration,
         smooth_bound=smooth.terms["acceleration"],
-        smoothness=acceleration / smooth.terms["acceleration"],
+        smoothness=_ratio(acceleration, smooth.terms["acceleration"]),
     )
+
+
+def _ratio(acceleration: float, least: float) -> float | None:
+    """Σ q̈² over the least through the same points; a task that needs no motion (the least is
+    0) gives 1 to a plan that stays still and no ratio otherwise."""
+    if least > 1e-12:
+        return acceleration / least
+    return 1.0 if acceleration <= 1e-12 else None
 
 
 def problem_of(task: Task, config: Config, dmp: DMP) -> Problem:
@@ -345,7 +369,17 @@ def _errors(task: Task, q: np.ndarray, qd: np.ndarray, ee: np.ndarray) -> Errors
     )
 
 
+@functools.lru_cache(maxsize=1)
+def _versions_cached() -> tuple:
+    return tuple(_versions_now().items())
+
+
 def _versions() -> dict:
+    """The versions of the packages a result depends on (read once per process: 60 ms)."""
+    return dict(_versions_cached())
+
+
+def _versions_now() -> dict:
     out = {}
     for dist in ("alts-pin", "pin", "numpy", "scipy", "scikit-learn"):
         try:

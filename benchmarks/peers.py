@@ -21,6 +21,8 @@ VENV = HERE / ".venv-peers"
 REQUIREMENTS = {
     "movement_primitives": ["movement_primitives==0.9.1", "numpy", "scipy", "pytransform3d"],
     "pydmps": ["pydmps==0.2", "numpy"],
+    # what a roboticist would use instead of a DMP for a via-point motion (smooth.py)
+    "splines": ["scipy", "osqp>=1,<2", "numpy"],
 }
 STAMP = VENV / ".installed"
 
@@ -77,6 +79,22 @@ def round_(target_s: float) -> dict:
     cmd = [str(_python()), str(HERE / "peer_timing.py"), "--target-s", str(target_s)]
     try:
         p = subprocess.run(cmd, capture_output=True, text=True, timeout=600, env=env)
+    except (OSError, subprocess.TimeoutExpired) as exc:
+        return {"error": f"{type(exc).__name__}: {exc}"}
+    if p.returncode != 0:
+        tail = (p.stderr.strip().splitlines() or [f"exit code {p.returncode}"])[-1]
+        return {"error": tail[:200]}
+    return json.loads(p.stdout)
+
+
+def splines(tasks: list[dict], repeats: int) -> dict:
+    """peer_spline.py's JSON for `tasks` in the peer interpreter, or {"error": reason}."""
+    env = dict(os.environ, OMP_NUM_THREADS="1", OPENBLAS_NUM_THREADS="1", MKL_NUM_THREADS="1")
+    cmd = [str(_python()), str(HERE / "peer_spline.py"), "--repeats", str(repeats)]
+    try:
+        p = subprocess.run(
+            cmd, input=json.dumps(tasks), capture_output=True, text=True, timeout=600, env=env
+        )
     except (OSError, subprocess.TimeoutExpired) as exc:
         return {"error": f"{type(exc).__name__}: {exc}"}
     if p.returncode != 0:

@@ -14,7 +14,7 @@ FLOORS = {
     **dict.fromkeys(
         ("files", "robot", "urdf", "urdfgen", "tasks", "demo", "limits", "result", "export"), 2
     ),
-    **dict.fromkeys(("ik", "chains", "description"), 2),
+    **dict.fromkeys(("ik", "chains", "description", "reach"), 2),
     **dict.fromkeys(("obstacles", "capsules", "kinematics", "distance", "pairs", "proximity"), 2),
     **dict.fromkeys(("clearance", "collision", "collision_scene", "collision_report"), 2),
     **dict.fromkeys(("checks", "planner"), 2),

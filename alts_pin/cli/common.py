@@ -68,7 +68,7 @@ def print_result(r: Result) -> None:
     print(f"cost {r.cost.total:.4e} (demonstration {r.cost.initial:.3e}): {terms}")
     if r.optimality is not None:
         print(certificate_line(r, method))
-        if r.optimality.smoothness is not None:
+        if r.optimality.smooth_bound is not None:
             print(smoothness_line(r))
     for v in r.errors.vias:
         print(f"via at {v.t:.2f} s: {v.joint_rad:.2e} rad, {v.cartesian_mm:.3f} mm")
@@ -129,9 +129,10 @@ def certificate_line(r: Result, method: Method | None) -> str:
 def smoothness_line(r: Result) -> str:
     """The smoothness certificate in words: Σ q̈² against the rest-to-rest minimum."""
     o = r.optimality
+    ratio = "" if o.smoothness is None else f" = {o.smoothness:.2f}×"
     return (
-        f"smoothness: Σq̈² {_num(o.acceleration)} = {o.smoothness:.2f}× the rest-to-rest "
-        f"minimum through the same points ({_num(o.smooth_bound)})"
+        f"smoothness: Σq̈² {_num(o.acceleration)}{ratio} the rest-to-rest minimum through the "
+        f"same points ({_num(o.smooth_bound)})"
     )
 
 

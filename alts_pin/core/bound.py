@@ -19,6 +19,7 @@ joint, every joint with the same A. Without a DMP the forcing rows are left out.
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
@@ -29,7 +30,7 @@ from scipy.sparse import linalg as splinalg
 from .cost import Cost
 from .dmp import DMP, demo_derivatives
 from .problem import Targets
-from .terms import Acceleration, Residual, Terminal, Via
+from .terms import Residual
 
 if TYPE_CHECKING:
     from .problem import Problem
@@ -63,9 +64,32 @@ def bound(dmp: DMP, problem: Problem) -> Bound:
 def rest_to_rest(x0: np.ndarray, targets: Targets, n_steps: int, dt: float) -> Bound:
     """The minimum of Σ_{i<N} ẍ_i² from rest at x0 through every via exactly, ending at rest
     at the goal exactly (x_N = g, ẋ_N = 0): what any trajectory through the same points must
-    spend in acceleration (its `terms["acceleration"]`, weight 2 so that it is Σ ẍ²)."""
-    smooth = Cost((Acceleration(2.0), Via(1.0, exact=True), Terminal(1.0, exact=True)))
-    return minimum(x0, targets, n_steps, dt, smooth)
+    spend in acceleration (its `terms["acceleration"]`).
+
+    `minimum` of Σ ẍ² with exact vias and end, solved directly: the fixed positions (x_0, the
+    vias, x_{N−1} = x_N = g) are eliminated and the rest is one banded solve."""
+    x0, goal = np.asarray(x0, float), np.asarray(targets.goal, float)
+    n = n_steps
+    fixed = {0: x0, **{int(m): v for m, v in zip(targets.via_index, targets.via_q, strict=True)}}
+    fixed |= {n - 1: goal, n: goal}
+    idx = np.array(sorted(fixed))
+    free = np.setdiff1d(np.arange(n + 1), idx)
+    x = np.zeros((n + 1, len(x0)))
+    x[idx] = np.vstack([fixed[j] for j in idx])
+    # normal equations of the free positions (AᵀA restricted to them is still pentadiagonal),
+    # then one refinement step against A's own residual (the scale is dt² ẍ: O(1) entries)
+    gram = _gram(n)
+    sub = np.zeros((3, len(free)))
+    for k in range(3):  # scipy's upper banded storage: row 2 − k holds the k-th superdiagonal
+        sub[2 - k, k:] = gram[free[: len(free) - k], free[k:]]
+    chol = linalg.cholesky_banded(sub)
+    for _ in range(2):  # the solve, then one step of refinement
+        r = _second_diff(x)  # dt² ẍ of the current x, (N, D)
+        x[free] -= linalg.cho_solve_banded((chol, False), _second_diff_t(r, n)[free])
+    q = x.T
+    qd, qdd = demo_derivatives(q, dt)
+    per_joint = (qdd[:, :n] ** 2).sum(axis=1)
+    return Bound(q, qd, qdd, {"acceleration": float(per_joint.sum())}, per_joint)
 
 
 def minimum(
@@ -123,22 +147,9 @@ class _Stencils:
         self.n, self.dt, self.dmp, self.drive, self.goal = n, dt, dmp, drive, goal
 
     def signal(self, name: str, steps: np.ndarray) -> sparse.csr_array:
-        n, dt, steps = self.n, self.dt, np.asarray(steps, dtype=int)
-        if name == "q":
-            return self._band(steps, {0: 1.0})
-        if name == "qd":  # ẋ_0 = 0 (from rest)
-            rows = self._band(steps, {-1: -1.0 / dt, 0: 1.0 / dt})
-            return rows.multiply((steps > 0)[:, None]).tocsr()
-        if name == "qdd":
-            if np.any(steps >= n):
-                raise ValueError("ẍ_N is not a stencil of the trajectory (it is the forcing's)")
-            rows = self._band(steps, {-1: 1.0, 0: -2.0, 1: 1.0}).tolil()
-            for k in np.flatnonzero(steps == 0):  # ẋ_0 = 0: the ghost x_{−1} equals x_0
-                rows[k, 0], rows[k, 1] = -1.0, 1.0
-            return (rows.tocsr() / dt**2).tocsr()
-        if name == "jerk":
-            prev = self.signal("qdd", np.maximum(steps - 1, 0)).multiply((steps > 0)[:, None])
-            return ((self.signal("qdd", steps) - prev) / dt).tocsr()
+        steps = np.asarray(steps, dtype=int)
+        if name == "qdd" and np.any(steps >= self.n):
+            raise ValueError("ẍ_N is not a stencil of the trajectory (it is the forcing's)")
         if name == "f":
             d = self.dmp
             return (
@@ -146,7 +157,7 @@ class _Stencils:
                 + d.alpha_x * d.tau_x * self.signal("qd", steps)
                 + d.alpha_x * d.beta_x * self.signal("q", steps)
             ).tocsr()
-        raise ValueError(f"unknown signal {name!r}")
+        return _every_step(name, self.n, self.dt)[steps]
 
     def constant(self, name: str, steps: np.ndarray, goal: np.ndarray) -> np.ndarray:
         """The part of the signal that does not depend on x, (S, D): the forcing's goal and
@@ -170,18 +181,67 @@ class _Stencils:
             b_blocks.append(r.scale * (np.broadcast_to(target, const.shape) - const))
         return sparse.vstack(a_blocks).tocsr(), np.vstack(b_blocks)
 
-    def _band(self, steps: np.ndarray, offsets: dict[int, float]) -> sparse.csr_array:
-        rows, cols, vals = [], [], []
-        for off, v in offsets.items():
-            c = steps + off
-            ok = (c >= 0) & (c <= self.n)
-            rows.append(np.flatnonzero(ok))
-            cols.append(c[ok])
-            vals.append(np.full(ok.sum(), v))
-        return sparse.csr_array(
-            (np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))),
-            shape=(len(steps), self.n + 1),
-        )
+
+def _second_diff(x: np.ndarray) -> np.ndarray:
+    """dt² ẍ_i of positions x (N+1, D), i = 0 … N−1, from rest (ẋ_0 = 0)."""
+    out = np.empty((len(x) - 1, x.shape[1]))
+    out[0] = x[1] - x[0]
+    out[1:] = x[2:] - 2.0 * x[1:-1] + x[:-2]
+    return out
+
+
+def _second_diff_t(r: np.ndarray, n: int) -> np.ndarray:
+    """Aᵀ r of `_second_diff`'s A (N, N+1), r (N, D): (N+1, D)."""
+    out = np.zeros((n + 1, r.shape[1]))
+    out[0] -= r[0]
+    out[1] += r[0]
+    out[:-2] += r[1:]
+    out[1:-1] -= 2.0 * r[1:]
+    out[2:] += r[1:]
+    return out
+
+
+@functools.lru_cache(maxsize=16)
+def _gram(n: int) -> np.ndarray:
+    """AᵀA of `_second_diff` (N+1, N+1), dense: read on the band only."""
+    eye = np.eye(n + 1)
+    return _second_diff_t(_second_diff(eye), n)
+
+
+@functools.lru_cache(maxsize=16)
+def _every_step(name: str, n: int, dt: float) -> sparse.csr_array:
+    """Signal `name` at every step 0 … N (q̈: 0 … N−1) as rows over x_0 … x_N, from rest."""
+    steps = np.arange(n if name in ("qdd", "jerk") else n + 1)
+    if name == "q":
+        return sparse.eye_array(n + 1, format="csr")
+    if name == "qd":  # ẋ_0 = 0 (from rest)
+        rows = _band(steps, {-1: -1.0 / dt, 0: 1.0 / dt}, n).tolil()
+        rows[0, 0] = 0.0
+        return rows.tocsr()
+    if name == "qdd":
+        rows = _band(steps, {-1: 1.0, 0: -2.0, 1: 1.0}, n).tolil()
+        rows[0, 0], rows[0, 1] = -1.0, 1.0  # ẋ_0 = 0: the ghost x_{−1} equals x_0
+        return (rows.tocsr() / dt**2).tocsr()
+    if name == "jerk":  # q⃛_i = (ẍ_i − ẍ_{i−1}) / dt, ẍ_{−1} = 0
+        qdd = _every_step("qdd", n, dt)
+        prev = sparse.vstack([sparse.csr_array((1, n + 1)), qdd[:-1]])
+        return ((qdd - prev) / dt).tocsr()
+    raise ValueError(f"unknown signal {name!r}")
+
+
+def _band(steps: np.ndarray, offsets: dict[int, float], n: int) -> sparse.csr_array:
+    """Rows (S, N+1) with value v at column step + offset for each (offset, v)."""
+    rows, cols, vals = [], [], []
+    for off, v in offsets.items():
+        c = steps + off
+        ok = (c >= 0) & (c <= n)
+        rows.append(np.flatnonzero(ok))
+        cols.append(c[ok])
+        vals.append(np.full(ok.sum(), v))
+    return sparse.csr_array(
+        (np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))),
+        shape=(len(steps), n + 1),
+    )
 
 
 def _constrained_lstsq(a, b, e, c, x0: np.ndarray) -> np.ndarray:

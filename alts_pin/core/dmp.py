@@ -47,6 +47,7 @@ class DMP:
     h: np.ndarray = field(init=False, repr=False)
     _blocks: tuple = field(init=False, repr=False)
     _free: np.ndarray = field(init=False, repr=False)
+    _last_rows: list = field(init=False, repr=False, compare=False, default_factory=list)
 
     def __post_init__(self):
         t = time_grid(self.duration, self.dt)
@@ -143,11 +144,18 @@ class DMP:
         return basis_mod.Basis(np.tile(c, (n_joints, 1)), np.tile(sigma, (n_joints, 1)))
 
     def rows(self, b: basis_mod.Basis) -> np.ndarray:
-        """Control rows G = h·B̄ (the matrix multiplying w in eq. 8), shape (D, N+1, P)."""
+        """Control rows G = h·B̄ (the matrix multiplying w in eq. 8), shape (D, N+1, P); the
+        last basis's are kept (a plan asks for its initial basis's several times)."""
+        last = self._last_rows
+        if last and last[0] is b:
+            return last[1]
         bar = (
             basis_mod.ilwr_rows(self.s, b) if self.kind == "ilwr" else basis_mod.lwr_rows(self.s, b)
         )
-        return self.h[None, :, None] * bar
+        rows = self.h[None, :, None] * bar
+        rows.setflags(write=False)  # shared: nobody may write into it
+        last[:] = [b, rows]
+        return rows
 
     def forcing(self, phi: np.ndarray, scale: np.ndarray) -> np.ndarray:
         """The forcing f = h·B̄·θ·(g − x0) of basis values φ = G·θ (…, D, N+1), G = h·B̄ already

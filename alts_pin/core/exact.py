@@ -51,26 +51,34 @@ def solve(
     config: Config,
     rng: np.random.Generator,
     basis_learning: alts.BasisLearning = "none",
+    known: Optimum | None = None,
 ) -> Learned:
     """The policy w*(basis) (with "gmm": on the basis `search_basis` finds), as `alts.learn`
-    returns a run: final and initial (LfD `w0`) rollouts, no PI² update, no rollout spent."""
+    returns a run: final and initial (LfD `w0`) rollouts, no PI² update, no rollout spent.
+    `known` is the optimum of `basis` where it was solved already."""
     start = Space.of(dmp, basis, dual=False)
     if problem.cost.constraints:  # the LfD policy on the constraints, as the learners start
-        w0 = constraints_of(dmp, problem, start.rows).project(w0)
+        cons = known.constraints if known is not None else None
+        w0 = (cons or constraints_of(dmp, problem, start.rows)).project(w0)
     initial = alts.evaluate(dmp, start, problem, policy_phi(start, w0))
     trials: list[BasisTrial] = []
     if basis_learning == "gmm":
-        basis, trials = search_basis(dmp, problem, basis, config, rng)
+        basis, trials = search_basis(dmp, problem, basis, config, rng, known)
     elif basis_learning != "none":
         raise ValueError(f"an exact solve has no {basis_learning!r} basis learning")
-    opt = optimum(dmp, basis, problem)
+    opt = known if known is not None and basis is start.basis else optimum(dmp, basis, problem)
     space = start if basis is start.basis else Space.of(dmp, basis, dual=False)
     final = alts.evaluate(dmp, space, problem, policy_phi(space, opt.w))
     return Learned(basis, opt.w, final, initial, [], trials, 0, opt)
 
 
 def search_basis(
-    dmp: DMP, problem: Problem, basis: Basis, config: Config, rng: np.random.Generator
+    dmp: DMP,
+    problem: Problem,
+    basis: Basis,
+    config: Config,
+    rng: np.random.Generator,
+    known: Optimum | None = None,
 ) -> tuple[Basis, list[BasisTrial]]:
     """A basis of lower J* than `basis`, joint by joint: proposals, then BFGS steps.
 
@@ -78,7 +86,7 @@ def search_basis(
     (each kept = for at least one joint), then the basis after each BFGS step that lowered J*;
     `update` numbers them from 1.
     """
-    start = optimum(dmp, basis, problem)
+    start = known if known is not None else optimum(dmp, basis, problem)
     gmm = alts.learn_basis(dmp, problem, basis, _phi(dmp, basis, start), config, rng)
     family = [_compressed(basis.centers.shape, end) for end in ENDS]
     per_joint, ws, lams = _each(dmp, problem, [gmm, *family])  # (C, D), (C, D, P), (C, D, R)

@@ -37,8 +37,10 @@ class Optimum:
     total: float  # comparable with a plan's cost["total"]
     terms: dict[str, float]  # the priced terms
     via_error: float  # max |q_m − v| over joints and vias (rad); 0 without vias
+    via_errors: np.ndarray  # max |q_m − v| over joints, per via (V,)
     per_joint: np.ndarray  # (D,) every term per joint, basis term included; sums to total
     multipliers: np.ndarray | None = None  # (D, R) of the constraints at w* (KKT), or None
+    constraints: Constraints | None = None  # the policies that meet them, on this basis
 
 
 def optimum(dmp: DMP, basis: Basis, problem: Problem) -> Optimum:
@@ -64,13 +66,16 @@ def optimum(dmp: DMP, basis: Basis, problem: Problem) -> Optimum:
     if cost.weight("basis") > 0:
         per_term["basis"] = cost.weight("basis") * space.rows_sq[:, :n].sum(axis=-1)
     per_joint = sum(per_term.values())
+    errors = _via_errors(units, tg, w)
     return Optimum(
         w=w,
         total=float(per_joint.sum()),
         terms={k: float(np.sum(v)) for k, v in per_term.items()},
-        via_error=_via_error(units, tg, w),
+        via_error=float(errors.max()) if errors.size else 0.0,
+        via_errors=errors,
         per_joint=per_joint,
         multipliers=lam,
+        constraints=cons,
     )
 
 
@@ -139,13 +144,13 @@ def _solve(rows: np.ndarray, cons: Constraints | None):
     return w, -np.einsum("dpr,dp->dr", cons.pinv, grad)
 
 
-def _via_error(r: Rollouts, tg, w: np.ndarray) -> float:
-    """max |q_m − v| over joints and vias of the weights w (D, P)."""
+def _via_errors(r: Rollouts, tg, w: np.ndarray) -> np.ndarray:
+    """max |q_m − v| over joints of the weights w (D, P), per via (V,)."""
     if not len(tg.via_index):
-        return 0.0
+        return np.zeros(0)
     (x,) = affine_of(r, [Residual("q", np.asarray(tg.via_index), 1.0)], 0.0).values()
     q_via = x[..., 0] + np.einsum("dvp,dp->dv", x[..., 1:], w)
-    return float(np.abs(q_via - tg.via_q.T).max())
+    return np.abs(q_via - tg.via_q.T).max(axis=0)
 
 
 def _lstsq(M: np.ndarray, b: np.ndarray) -> np.ndarray:

@@ -47,7 +47,8 @@ def test_pi2_lowers_the_cost_of_a_simple_task():
 
 def test_plain_pi2_lowers_the_cost_too():
     dmp, problem, basis, w = _setup()
-    out = alts.learn(dmp, problem, basis, w, Config(updates=60), np.random.default_rng(0), False)
+    cfg = Config.from_options("eq31", updates=60)
+    out = alts.learn(dmp, problem, basis, w, cfg, np.random.default_rng(0), False)
     assert float(out.final.total[0]) < 0.05 * float(out.initial.total[0])
 
 

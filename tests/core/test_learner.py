@@ -8,14 +8,14 @@ from test_alts import _setup
 from alts_pin.core import alts, explore, learner, optimum, pi2
 from alts_pin.core.basis import Basis
 from alts_pin.core.config import LEGACY, PROFILES, Config
-from alts_pin.core.learner import policy_phi
+from alts_pin.core.learner import Space, policy_phi
 from alts_pin.core.problem import Signals
 from alts_pin.errors import ConfigError
 
 
 def _run(learning="none", seed=0, **opts):
     dmp, problem, basis, w = _setup()
-    cfg = Config.from_options(**{"updates": 200, **opts})
+    cfg = Config.from_options("eq31", **{"updates": 200, **opts})  # issue 11's learner
     return alts.learn(dmp, problem, basis, w, cfg, np.random.default_rng(seed), True, learning)
 
 
@@ -65,7 +65,7 @@ def test_a_new_basis_explores_at_the_level_the_old_one_reached():
 # ---- the episodic update ---------------------------------------------------------------------
 def test_the_pibb_update_is_the_probability_weighted_mean_of_the_samples_per_joint():
     dmp, problem, basis, w = _setup()
-    cfg = Config()
+    cfg = Config.from_options("eq31")
     space = learner.Space.of(dmp, basis, dual=False)
     resp = alts.Response.of(dmp, space, problem, dmp.transient())
     b = learner.Branch.start(space, resp, w, cfg)
@@ -114,7 +114,7 @@ def test_the_answer_is_the_best_noiseless_policy_seen():
 
 @pytest.mark.parametrize("learning", ["none", "restart", "gmm"])
 def test_no_method_spends_more_than_the_rollout_budget(learning):
-    cfg = Config(updates=200)
+    cfg = Config.from_options("eq31", updates=200)
     out = _run(learning, patience=5)
     budget = cfg.rollouts + (cfg.updates - 1) * (cfg.rollouts - cfg.reuse)
     assert out.rollouts <= budget and out.history[-1].rollouts == out.rollouts
@@ -173,3 +173,51 @@ def test_profiles_set_options_that_explicit_options_override():
     with pytest.raises(ConfigError, match="learner must be one of"):
         Config(learner="cma")
     assert Config.parse("learner", " pi2 ") == "pi2"
+
+
+# ---- the default formulation: constraints held by every rollout, shaped exploration ----------
+def _smooth():
+    """The default formulation of _setup's task: ramp gating, goal system, exact via and rest."""
+    from test_alts import X0, G
+
+    from alts_pin.core.cost import of_weights
+    from alts_pin.core.dmp import DMP
+    from alts_pin.core.problem import Problem
+
+    dmp = DMP(
+        "ilwr", 5.0, 0.01, 5.0, 1.25, rho=1.0, gating_kind="ramp", hold=0.02, ramp=0.03,
+        goal_system="min-jerk",
+    )  # fmt: skip
+    _, old, _, w = _setup()
+    cost = of_weights({"acceleration": 1e3, "basis": 0.1}, exact={"via", "terminal"})
+    problem = Problem(X0, old.targets, np.ones(3), cost, dmp.goal_forcing(X0, G))
+    return dmp, problem, dmp.initial_basis(3, 8), w
+
+
+def test_every_rollout_of_the_default_learner_meets_the_via_and_ends_at_rest():
+    dmp, problem, basis, w = _smooth()
+    space = Space.of(dmp, basis, dual=False)
+    resp = alts.Response.of(dmp, space, problem, dmp.transient(), shaped=True)
+    w = resp.project(w)
+    eps = np.random.default_rng(0).normal(0, 50, (6, 3, resp.n_explore))
+    theta = w[None] + resp.lift(eps)
+    full = alts.evaluate(dmp, space, problem, np.einsum("dtp,kdp->kdt", space.rows, theta))
+    tg = problem.targets
+    assert np.abs(full.q[:, :, 150] - tg.via_q[0]).max() < 1e-9
+    assert (
+        np.abs(full.q[:, :, -1] - tg.goal).max() < 1e-9 and np.abs(full.qd[:, :, -1]).max() < 1e-9
+    )
+    assert np.abs(full.q[:, :, 150] - full.q[0, :, 150]).max() < 1e-9  # ε moved them, yet
+    assert np.abs(full.q[:, :, 100] - full.q[0, :, 100]).max() > 1e-3  # ... elsewhere it did
+    np.testing.assert_allclose(resp.coords(resp.lift(eps)), eps, rtol=1e-9, atol=1e-9)
+
+
+def test_the_default_learner_reaches_the_optimum_of_the_smooth_cost():
+    dmp, problem, basis, w = _smooth()
+    out = alts.learn(dmp, problem, basis, w, Config(updates=300), np.random.default_rng(1), False)
+    opt = optimum.optimum(dmp, basis, problem)
+    assert float(out.final.total[0]) / opt.total - 1 < 1e-2  # 1.5e-3 measured
+    unshaped = alts.learn(
+        dmp, problem, basis, w, Config(updates=300, shape=False), np.random.default_rng(1), False
+    )
+    assert float(unshaped.final.total[0]) / opt.total - 1 > 0.1  # what the shape brings: 0.27
