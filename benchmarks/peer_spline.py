@@ -94,7 +94,7 @@ def main() -> None:
             "bspline-qp": lambda task=task: bspline_qp(task, a.controls),
         }
         for name, fn in methods.items():
-            q, qdd, via, seconds = _measure(fn, a.repeats)
+            _q, qdd, via, seconds = _measure(fn, a.repeats)
             err = float(np.abs(via - np.array(task["via_q"])).max()) if task["via_q"] else 0.0
             row[name] = {
                 "seconds": seconds,

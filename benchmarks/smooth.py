@@ -19,10 +19,10 @@ from pathlib import Path
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-import peers  # noqa: E402
+import peers
 
-import alts_pin as ap  # noqa: E402
-from alts_pin.planner import METHODS  # noqa: E402
+import alts_pin as ap
+from alts_pin.planner import METHODS
 
 OURS = (("ilwr-exact", None), ("ilwr-pi2", None), ("alts", None), ("ilwr-exact", "eq31"))
 
