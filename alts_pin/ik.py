@@ -247,3 +247,10 @@ def _check_point(p: object, what: str) -> np.ndarray:
     if not np.isfinite(arr).all():
         raise TaskError(f"{what}: coordinates must be finite, got {arr.tolist()}")
     return arr.copy()
+
+
+def pose_from_xyzrpy(values: np.ndarray) -> pin.SE3:
+    """The pose of 6 numbers x, y, z (m), roll, pitch, yaw (rad): R = Rz(yaw)·Ry(pitch)·Rx(roll),
+    as Pinocchio's `rpy.rpyToMatrix` reads them."""
+    v = np.asarray(values, dtype=float)
+    return pin.SE3(pin.rpy.rpyToMatrix(*v[3:]), v[:3].copy())

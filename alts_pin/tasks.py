@@ -18,6 +18,7 @@ import numpy as np
 
 from .chains import check_moves_frame
 from .errors import IKError, TaskError
+from .ik import pose_from_xyzrpy
 from .robot import Robot
 from .urdf import load_robot
 
@@ -41,16 +42,26 @@ def _frozen_array(value: object, what: str) -> np.ndarray:
     return arr
 
 
+SPACES = ("joint", "task")
+
+
 @dataclass(frozen=True, eq=False)
 class Via:
-    """A via point: time `t` (s), planned-joint values `q`, Cartesian `position` (m) or None.
+    """A via point: time `t` (s), planned-joint values `q`, Cartesian `position` (m) or None,
+    the landmark's `rotation` (3, 3) where a pose was given, and the `space` it is scored in.
 
-    `position` is the landmark of a Cartesian via point, or the FK of `q` for a joint one.
+    `position` is the landmark of a Cartesian via point, or the FK of `q` for a joint one. A
+    via in "joint" space is met by the joint values `q` (the IK of a landmark); in "task" space
+    by the frame's position (and orientation, with a `rotation`) at time `t`, measured by FK.
+    `weight` overrides the cost's weight of this landmark (per m²), None: the cost's.
     """
 
     t: float
     q: np.ndarray
     position: np.ndarray | None = None
+    rotation: np.ndarray | None = None
+    space: str = "joint"
+    weight: float | None = None
 
     def __post_init__(self) -> None:
         try:
@@ -66,16 +77,35 @@ class Via:
             if p.shape != (3,):
                 raise TaskError(f"via at {t:g} s: position needs 3 coordinates, got {p.size}")
             object.__setattr__(self, "position", p)
+        if self.rotation is not None:
+            r = np.array(self.rotation, dtype=float)
+            if r.shape != (3, 3) or not np.isfinite(r).all():
+                raise TaskError(f"via at {t:g} s: rotation must be a finite 3×3 matrix")
+            if np.abs(r @ r.T - np.eye(3)).max() > 1e-6 or np.linalg.det(r) < 0:
+                raise TaskError(f"via at {t:g} s: rotation is not a rotation matrix")
+            r.setflags(write=False)
+            object.__setattr__(self, "rotation", r)
+        if self.space not in SPACES:
+            raise TaskError(f"via at {t:g} s: space must be joint or task, got {self.space!r}")
+        if self.weight is not None:
+            try:
+                w = float(self.weight)
+            except (TypeError, ValueError):
+                raise TaskError(f"via at {t:g} s: weight must be a number") from None
+            if not (math.isfinite(w) and w > 0):
+                raise TaskError(f"via at {t:g} s: weight must be positive and finite, got {w}")
+            object.__setattr__(self, "weight", w)
 
     def __eq__(self, other: object) -> bool:
         if not isinstance(other, Via):
             return NotImplemented
-        same_pos = (self.position is None and other.position is None) or (
-            self.position is not None
-            and other.position is not None
-            and np.array_equal(self.position, other.position)
+        return (
+            self.t == other.t
+            and np.array_equal(self.q, other.q)
+            and _same(self.position, other.position)
+            and _same(self.rotation, other.rotation)
+            and (self.space, self.weight) == (other.space, other.weight)
         )
-        return self.t == other.t and np.array_equal(self.q, other.q) and same_pos
 
     __hash__ = None  # type: ignore[assignment]  # arrays: equal-by-value, not hashable
 
@@ -229,6 +259,10 @@ class Task:
     __hash__ = None  # type: ignore[assignment]
 
 
+def _same(a: np.ndarray | None, b: np.ndarray | None) -> bool:
+    return (a is None and b is None) or (a is not None and b is not None and np.array_equal(a, b))
+
+
 def _same_robot(a: Robot, b: Robot) -> bool:
     return (a.name, a.frame, a.urdf_path, a.joint_names) == (
         b.name,
@@ -265,11 +299,14 @@ def _resolve_points(
     cartesian: bool | None,
     seed: object,
     rng: np.random.Generator,
-) -> list[tuple[np.ndarray, np.ndarray]]:
-    """Planned-joint values and Cartesian position (m) of each labelled point, in order.
+) -> list[tuple[np.ndarray, np.ndarray, np.ndarray | None]]:
+    """Planned-joint values, Cartesian position (m) and the rotation where a pose was given, of
+    each labelled point, in order.
 
-    A point is joint values (D numbers), a Cartesian position (3 numbers; with D == 3 only if
-    `cartesian` is True) or an SE3. Cartesian points are solved by IK moving only `joints`,
+    A point is joint values (D numbers), a Cartesian position (3 numbers), a pose (6 numbers:
+    x, y, z, roll, pitch, yaw, R = Rz·Ry·Rx as Pinocchio's `rpy.rpyToMatrix` reads them) — the
+    last two with D == 3 or 6 only if `cartesian` is True — or an SE3. Cartesian points and
+    poses are solved by IK moving only `joints`,
     seeded from `seed` for the first one (default: the previous point, else `q_fixed`) and from
     the previous point's solution afterwards, `seed` then being the next posture tried (before
     the neutral one, the middle of the limits and the random restarts of `Robot.ik`).
@@ -292,20 +329,24 @@ def _resolve_points(
                 raise TaskError(f"{label}: expected a list of numbers, got shape {arr.shape}")
             if not np.isfinite(arr).all():
                 raise TaskError(f"{label}: values must be finite, got {arr.tolist()}")
-            point_3 = arr.size == 3 and (cartesian is True or (cartesian is None and D != 3))
-            if arr.size == D and not point_3:
+            cart = arr.size in (3, 6) and (
+                cartesian is True or (cartesian is None and D != arr.size)
+            )
+            if arr.size == D and not cart:
                 q = robot.full_configurations(joints, arr, q_fixed)
-                out.append((arr.copy(), robot.position(q)))
+                out.append((arr.copy(), robot.position(q), None))
                 prev = q
                 continue
-            if not point_3:
-                hint = " (3 values are Cartesian only with cartesian=True)" if D == 3 else ""
-                cart = "" if cartesian is False else " or 3 Cartesian coordinates (m)"
+            if not cart:
+                hint = (
+                    f" ({D} values are Cartesian only with cartesian=True)" if D in (3, 6) else ""
+                )
+                what = "" if cartesian is False else " or a position x,y,z (m) or pose x,y,z,r,p,y"
                 raise TaskError(
-                    f"{label}: expected {D} joint values ({', '.join(joints)}){cart}, "
+                    f"{label}: expected {D} joint values ({', '.join(joints)}){what}, "
                     f"got {arr.size}{hint}"
                 )
-            target = arr
+            target = arr if arr.size == 3 else pose_from_xyzrpy(arr)
         start = prev if prev is not None else q_fixed
         if given is None:
             extra: tuple[np.ndarray, ...] = ()
@@ -318,8 +359,10 @@ def _resolve_points(
             q = robot.ik(target, start, rng, joints=joints, seeds=extra)
         except IKError as exc:
             raise IKError(f"{label}: {exc}") from None
-        where = target.translation.copy() if _is_pose(target) else np.asarray(target, float)
-        out.append((q[idx].copy(), where))
+        if _is_pose(target):
+            out.append((q[idx].copy(), target.translation.copy(), target.rotation.copy()))
+        else:
+            out.append((q[idx].copy(), np.asarray(target, float), None))
         prev = q
     return out
 
@@ -369,6 +412,7 @@ def make_task(
     cartesian: bool | None = None,
     q_fixed: object = None,
     seed: object = None,
+    space: str = "joint",
 ) -> Task:
     """A task on any robot; start, goal and each via value may be joint values or Cartesian.
 
@@ -379,8 +423,11 @@ def make_task(
     chain from the base to the frame); `q_fixed` holds the others: nq values or a {joint: value}
     mapping over `default_q_fixed()`. `seed` (a posture: D planned or nq values, or a mapping)
     seeds the first IK and is tried for every later one; `rng` (default seeded 0) drives the
-    IK restarts.
+    IK restarts. `space` "task" scores every via by the frame's pose at its time (a landmark)
+    instead of by its IK's joint values ("joint", the paper's way).
     """
+    if space not in SPACES:
+        raise TaskError(f"space must be joint or task, got {space!r}")
     if isinstance(robot, str):
         robot = load_robot(robot)
     if isinstance(joints, str):
@@ -404,6 +451,6 @@ def make_task(
 
     labelled = [("start", start), *((f"via at {t:g} s", v) for t, v in pairs), ("goal", goal)]
     resolved = _resolve_points(robot, joints, qf, labelled, cartesian=cartesian, seed=seed, rng=rng)
-    (q_start, _), *mid, (q_goal, _) = resolved
-    via_objs = tuple(Via(t, q, p) for (t, _), (q, p) in zip(pairs, mid, strict=True))
+    (q_start, _, _), *mid, (q_goal, _, _) = resolved
+    via_objs = tuple(Via(t, q, p, r, space) for (t, _), (q, p, r) in zip(pairs, mid, strict=True))
     return Task(robot, joints, q_start, q_goal, via_objs, duration, dt, qf)

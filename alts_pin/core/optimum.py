@@ -41,6 +41,8 @@ class Optimum:
     per_joint: np.ndarray  # (D,) every term per joint, basis term included; sums to total
     multipliers: np.ndarray | None = None  # (D, R) of the constraints at w* (KKT), or None
     constraints: Constraints | None = None  # the policies that meet them, on this basis
+    kind: str = "optimum"  # "optimum": the exact minimum; "local": a local one (Gauss–Newton)
+    gradient_norm: float | None = None  # |∇J| where it is a local optimum
 
 
 def optimum(dmp: DMP, basis: Basis, problem: Problem) -> Optimum:
