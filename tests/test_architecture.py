@@ -17,7 +17,7 @@ FLOORS = {
     **dict.fromkeys(("ik", "chains"), 2),
     **dict.fromkeys(("checks", "planner"), 2),
     **dict.fromkeys(("plots", "viz", "paper"), 3),
-    **dict.fromkeys(("cli", "experiments", "__main__"), 4),
+    **dict.fromkeys(("cli", "__main__"), 4),
 }
 # on floor 3, the drawing faces must not reach the paper wing; the paper wing may draw with plots
 FORBIDDEN = {"plots": {"paper", "viz"}, "viz": {"paper", "plots"}, "paper": {"viz"}}
