@@ -96,9 +96,17 @@ def tokened_env(monkeypatch) -> Iterator[str]:
 # ---- the page ----------------------------------------------------------------------------
 def page_commands(html: str) -> list[dict]:
     """The meshcat commands embedded in a page written by alts_pin.viz, decoded."""
-    m = re.search(r"var commands = (\[.*?\]);", html, re.S)
-    assert m, "no command list in the page"
-    return [umsgpack.unpackb(base64.b64decode(c)) for c in json.loads(m.group(1))]
+    blobs = re.search(r"var blobs = (\[.*?\]);", html, re.S)
+    commands = re.search(r"var commands = (\[.*?\]);", html, re.S)
+    assert blobs and commands, "no command list in the page"
+    shared = [base64.b64decode(b) for b in json.loads(blobs.group(1))]
+    pieces = json.loads(commands.group(1))
+    return [
+        umsgpack.unpackb(
+            b"".join(shared[p] if isinstance(p, int) else base64.b64decode(p) for p in c)
+        )
+        for c in pieces
+    ]
 
 
 # ---- headless Chromium -------------------------------------------------------------------

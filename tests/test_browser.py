@@ -92,3 +92,32 @@ def test_inline_notebook_view_is_drawn(tmp_path, monkeypatch):
         assert not owned_pids(token, "chromium")
     robot = _changed(img["shown"], img["hidden"])
     assert robot.sum() > 400, f"the inline robot covers {robot.sum()} pixels only"
+
+
+@pytest.mark.parametrize("name", ["panda"])  # 15.1 MB full, 3.3 MB light
+def test_light_page_looks_like_the_full_one(name, tmp_path, monkeypatch):
+    """The simplified meshes draw the same picture: the pixels that differ are few, against
+    the thousands the robot covers."""
+    from _robots import erd_urdf_path
+
+    robot = alts_pin.load_robot(erd_urdf_path(name))
+    idx = robot.joint_indices(robot.default_joints)
+    mid = robot.middle()[idx]
+    result = plan(alts_pin.make_task(robot, mid - 0.1, mid + 0.1), "ilwr-exact")
+    pages = {
+        mode: viz.write_html(result, tmp_path / f"{mode}.html", robot, meshes=mode)
+        for mode in ("full", "light")
+    }
+    shots = {"full": pages["full"], "light": pages["light"], "hidden": pages["light"]}
+    frag = {"full": "#t=0", "light": "#t=0", "hidden": "#t=0&hide=robot"}
+    with tokened_env(monkeypatch) as token, ThreadPoolExecutor(2) as pool:
+        futures = {
+            k: pool.submit(screenshot, p.as_uri() + frag[k], tmp_path / f"{k}.png")
+            for k, p in shots.items()
+        }
+        img = {k: _pixels(f.result()) for k, f in futures.items()}
+        assert not owned_pids(token, "chromium")
+    robot_px = _changed(img["light"], img["hidden"]).sum()
+    differ = _changed(img["full"], img["light"]).sum()
+    assert robot_px > 2000, f"the light robot covers {robot_px} pixels only"
+    assert differ < 0.02 * robot_px, f"{differ} of {robot_px} robot pixels differ"

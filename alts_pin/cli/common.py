@@ -7,11 +7,11 @@ import argparse
 import sys
 
 from ..core.config import Config, profile_options
-from ..errors import ConfigError
+from ..errors import AltsPinError, ConfigError
 from ..paper.tables import percent
 from ..planner import METHODS, Method
 from ..result import Result
-from .base import UsageError
+from .base import PROG, UsageError
 
 
 def add_view_options(parser: argparse.ArgumentParser) -> None:
@@ -24,6 +24,12 @@ def add_view_options(parser: argparse.ArgumentParser) -> None:
         action="store_true",
         help="start a live meshcat viewer, print its URL and keep it until Ctrl-C",
     )
+    g.add_argument(
+        "--full-meshes",
+        action="store_true",
+        help="draw the robot's mesh files as they are (default: simplified to what a page "
+        "carries, ~2-5 MB)",
+    )
 
 
 def add_package_dir(parser: argparse.ArgumentParser) -> None:
@@ -34,6 +40,26 @@ def add_package_dir(parser: argparse.ArgumentParser) -> None:
         metavar="DIR",
         help="folder that package:// mesh URIs of a URDF resolve against (repeatable)",
     )
+
+
+#: What each extra brings (pyproject.toml), by the modules a command needs from it.
+EXTRAS = {
+    "viz": ("meshcat", "trimesh", "fast_simplification"),
+    "paper": ("matplotlib", "joblib"),
+    "dask": ("dask", "distributed"),
+}
+
+
+def require(extra: str, what: str) -> None:
+    """AltsPinError naming the extra to install when a module of `extra` is missing."""
+    import importlib.util
+
+    missing = [m for m in EXTRAS[extra] if importlib.util.find_spec(m) is None]
+    if missing:
+        raise AltsPinError(
+            f"{what} needs {', '.join(missing)}, which is not installed: "
+            f"pip install 'alts-pin[{extra}]'"
+        )
 
 
 def planner_options(args: argparse.Namespace) -> dict:
@@ -135,17 +161,23 @@ def view(result: Result, args: argparse.Namespace, robot: object) -> int:
     """Write --html and/or serve --view for a result; 0 when done (Ctrl-C ends --view)."""
     if not (args.html or args.view):
         return 0
+    require("viz", "--html" if args.html else "--view")
     from .. import viz
 
-    scene = viz.animate(result, robot)
+    meshes = "full" if args.full_meshes else "light"
+    scene = viz.animate(result, robot, meshes=meshes)
     if args.html:
-        print(f"wrote {scene.write_html(args.html)}")
+        path = scene.write_html(args.html)
+        print(f"wrote {path}")
+        note = viz.large_page_note(path, meshes)
+        if note:
+            print(f"{PROG}: warning: {note}", file=sys.stderr)
     if args.view:
-        serve(result, robot)
+        serve(result, robot, meshes)
     return 0
 
 
-def serve(result: Result, robot: object) -> None:
+def serve(result: Result, robot: object, meshes: str = "light") -> None:
     import signal
     import time
 
@@ -157,7 +189,7 @@ def serve(result: Result, robot: object) -> None:
     previous = signal.signal(signal.SIGTERM, _terminate)
     try:
         with viz.live_viewer() as live:
-            viz.animate(result, robot, live.viewer)
+            viz.animate(result, robot, live.viewer, meshes=meshes)
             try:  # from the first line on, Ctrl-C is the normal way out
                 print(f"meshcat viewer: {live.url} (server pid {live.pid}); press Ctrl-C to stop")
                 sys.stdout.flush()

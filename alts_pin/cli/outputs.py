@@ -10,7 +10,7 @@ from pathlib import Path
 from ..errors import AltsPinError
 from ..result import Result
 from ..tasks import Task
-from .common import UsageError
+from .common import UsageError, require
 
 # option → what it writes; --html is the viewer's (common.view), checked here with the others
 OUTPUTS = {
@@ -30,6 +30,9 @@ def check_outputs(args: argparse.Namespace) -> None:
     """Every output path given is usable: not empty, not a folder, its folder exists or can be
     made and is writable, and no two outputs share a path."""
     given = {name: getattr(args, name, None) for name in [*OUTPUTS, "html"]}
+    for option, extra in (("plot", "paper"), ("html", "viz"), ("view", "viz")):
+        if getattr(args, option, None):  # the extra that writes it, before any work
+            require(extra, f"--{option}")
     seen: dict[Path, str] = {}
     for name, value in given.items():
         if value is None:

@@ -11,7 +11,7 @@ from ..core.config import PROFILES, Config
 from ..paper.grid import TASKS
 from ..paper.presets import PAPER_ROBOTS
 from ..planner import METHODS
-from .common import UsageError, planner_options
+from .common import UsageError, planner_options, require
 
 
 def add_parser(sub: argparse._SubParsersAction) -> None:
@@ -72,6 +72,9 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    require("paper", "alts-pin reproduce")
+    if args.scheduler:
+        require("dask", "--scheduler")
     # joblib, tqdm and matplotlib only for this command
     from ..paper.grid import SweepError, make_grid, parse_times
     from ..paper.reproduce import reproduce

@@ -90,7 +90,7 @@ def _backend(scheduler: str | None) -> Iterator[None]:
     except ImportError:
         raise SweepError(
             "--scheduler needs dask's distributed scheduler, which is not installed: "
-            "pip install dask distributed"
+            "pip install 'alts-pin[dask]'"
         ) from None
     import joblib
 

@@ -11,14 +11,17 @@ from __future__ import annotations
 
 from ..robot import Robot
 from .geometry import robot_of
+from .page import LARGE_PAGE, large_page_note
 from .scene import Scene, animate, static_html, write_html
 from .server import LiveViewer, live_viewer
 
 __all__ = [
+    "LARGE_PAGE",
     "LiveViewer",
     "Scene",
     "animate",
     "full_configurations",
+    "large_page_note",
     "live_viewer",
     "robot_of",
     "static_html",

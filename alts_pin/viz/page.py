@@ -12,10 +12,12 @@ import base64
 import html
 import json
 import math
+from collections.abc import Iterator
 from pathlib import Path
 from typing import TYPE_CHECKING
 
 import meshcat
+import umsgpack
 
 from ..errors import AltsPinError
 from .camera import three
@@ -44,11 +46,26 @@ body {{ margin: 0; }}
 var viewer = new MeshCat.Viewer(document.getElementById("meshcat-pane"));
 (function () {{
   // The scene, decoded synchronously (meshcat's own page fetches data: URLs asynchronously):
-  // every object exists before the camera and the animation time are set below.
+  // every object exists before the camera and the animation time are set below. A command is
+  // a list of pieces: base64 text, or the number of a shared blob (a mesh used several times
+  // is stored once).
+  var blobs = {blobs};
   var commands = {commands};
-  for (var i = 0; i < commands.length; i++) {{
-    var s = atob(commands[i]), bytes = new Uint8Array(s.length);
+  function decode(text) {{
+    var s = atob(text), bytes = new Uint8Array(s.length);
     for (var j = 0; j < s.length; j++) bytes[j] = s.charCodeAt(j);
+    return bytes;
+  }}
+  var decoded = {{}};
+  for (var i = 0; i < commands.length; i++) {{
+    var pieces = commands[i].map(function (p) {{
+      if (typeof p === "string") return decode(p);
+      if (!(p in decoded)) decoded[p] = decode(blobs[p]);
+      return decoded[p];
+    }});
+    var size = pieces.reduce(function (n, p) {{ return n + p.length; }}, 0);
+    var bytes = new Uint8Array(size), at = 0;
+    pieces.forEach(function (p) {{ bytes.set(p, at); at += p.length; }});
     viewer.handle_command_bytearray(bytes);
   }}
   var cam = {camera};
@@ -79,6 +96,24 @@ var viewer = new MeshCat.Viewer(document.getElementById("meshcat-pane"));
 """
 
 
+#: A page larger than this opens slowly (tens of seconds) and weighs on a notebook: say so.
+LARGE_PAGE = 10_000_000
+
+
+def large_page_note(path: Path, meshes: str) -> str | None:
+    """A line for a page over `LARGE_PAGE` bytes (what to do about it), else None."""
+    size = path.stat().st_size
+    if size <= LARGE_PAGE:
+        return None
+    what = (
+        "drop --full-meshes (or meshes='full') for simplified meshes"
+        if meshes == "full"
+        else "its meshes are simplified already; the animation and the robot's many parts "
+        "make up the rest"
+    )
+    return f"{path} is {size / 1e6:.1f} MB, more than a browser opens quickly: {what}"
+
+
 def render(scene: Scene, time: float | None, hide: tuple[str, ...]) -> str:
     """The page of `scene`, paused at `time` (s) unless None, with the parts `hide` hidden."""
     r = scene.result
@@ -95,11 +130,58 @@ def render(scene: Scene, time: float | None, hide: tuple[str, ...]) -> str:
         title=html.escape(f"alts-pin: {r.robot} ({r.method}, seed {r.seed})"),
         caption=html.escape(caption),
         main_js=_MAIN_JS.read_text(encoding="utf-8"),
-        commands=json.dumps(
-            [base64.b64encode(c).decode("ascii") for c in scene._recorder.commands()]
-        ),
+        **_shared(scene._recorder.commands()),
         camera=json.dumps({"target": three(cam["target"]), "position": three(cam["position"])}),
         nodes=json.dumps(nodes),
         time="null" if time is None else repr(float(time)),
         hide=json.dumps(list(hide)),
     )
+
+
+#: A string or binary value this long or longer is stored once in the page, however often the
+#: scene uses it (a mesh file's text, a mesh's vertices, a texture).
+SHARED_BYTES = 1024
+
+
+def _shared(commands: list[bytes]) -> dict[str, str]:
+    """The page's `blobs` (each large value once, base64) and `commands` (lists of base64
+    pieces and blob numbers that concatenate to each msgpack command)."""
+    blobs: dict[bytes, int] = {}
+    out = []
+    for packed in commands:
+        pieces: list[str | int] = []
+        at = 0
+        for value in _large_values(umsgpack.unpackb(packed)):
+            blob = umsgpack.packb(value)
+            where = packed.find(blob, at)
+            if where < 0:  # pragma: no cover - packb of a part is a slice of packb of the whole
+                continue
+            pieces.append(_b64(packed[at:where]))
+            pieces.append(blobs.setdefault(blob, len(blobs)))
+            at = where + len(blob)
+        pieces.append(_b64(packed[at:]))
+        out.append([p for p in pieces if p != ""])
+    return {
+        "blobs": json.dumps([_b64(b) for b in blobs]),
+        "commands": json.dumps(out, separators=(",", ":")),
+    }
+
+
+def _large_values(node: object) -> Iterator[object]:
+    """The strings, bytes and msgpack extensions of at least `SHARED_BYTES` in `node`, in the
+    order msgpack writes them."""
+    if isinstance(node, dict):
+        for k, v in node.items():
+            yield from _large_values(k)
+            yield from _large_values(v)
+    elif isinstance(node, list | tuple):
+        for v in node:
+            yield from _large_values(v)
+    elif isinstance(node, str | bytes) and len(node) >= SHARED_BYTES:
+        yield node
+    elif isinstance(node, umsgpack.Ext) and len(node.data) >= SHARED_BYTES:
+        yield node
+
+
+def _b64(data: bytes) -> str:
+    return base64.b64encode(data).decode("ascii")

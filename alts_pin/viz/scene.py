@@ -31,6 +31,7 @@ from ..robot import Robot
 from . import page
 from .camera import draw_grid, frame_camera, set_live_camera
 from .geometry import robot_of, visual_model
+from .meshes import LightMeshes, file_of
 
 #: Scene paths under the viewer's root (default "/meshcat").
 ROBOT_NODE = "robot"
@@ -40,6 +41,23 @@ PATH_NODE = "ee_path"
 _COLORS = {"start": 0x2CA02C, "goal": 0x1F77B4, "landmark": 0xD62728, "via": 0xFF7F0E}
 _PATH_COLOR = 0xC800C8
 _MAX_FPS = 30.0  # frames of the animation per second at most (the grid has 100 at dt = 0.01)
+MESHES = ("light", "full")  # light: simplified to a page's budget (meshes.py); full: the files
+
+
+class _Visualizer(MeshcatVisualizer):
+    """Pinocchio's visualizer, drawing mesh files as `LightMeshes` when given some."""
+
+    light: LightMeshes | None = None
+
+    def loadMeshFromFile(self, geometry_object: pin.GeometryObject) -> object:
+        g = geometry_object
+        obj = None if self.light is None else self.light.object(g.meshPath, _rgba(g))
+        return obj if obj is not None else super().loadMeshFromFile(geometry_object)
+
+
+def _rgba(g: pin.GeometryObject) -> tuple[float, float, float, float]:
+    r, gr, b, a = (float(c) for c in g.meshColor)
+    return (r, gr, b, a)
 
 
 class _Recorder:
@@ -171,14 +189,19 @@ def animate(
     max_fps: float = _MAX_FPS,
     loop: bool = True,
     q_fixed: object = None,
+    meshes: str = "light",
 ) -> Scene:
     """Show `result` moving: robot meshes, markers, end-effector path, animation at real time.
 
     `robot` defaults to the result's robot (`robot_of`); `viewer` is a live meshcat viewer
     (see `live_viewer`) or None for an in-memory scene (HTML export, Jupyter). Frames are
     subsampled to at most `max_fps` per second; `loop` repeats the animation. Joints not
-    planned stay at `q_fixed` (nq,) if given, else at `robot.default_q_fixed()`.
+    planned stay at `q_fixed` (nq,) if given, else at `robot.default_q_fixed()`. `meshes`:
+    "light" simplifies the robot's meshes to what a page carries (`meshes.FACE_BUDGET`),
+    "full" draws the mesh files as they are.
     """
+    if meshes not in MESHES:
+        raise AltsPinError(f"meshes must be one of {', '.join(MESHES)}, got {meshes!r}")
     _check_result(result)
     robot = robot_of(result) if robot is None else robot
     if not set(result.joint_names) <= set(robot.joint_names):
@@ -198,7 +221,11 @@ def animate(
     t = np.asarray(result.t, dtype=float)
     Q = robot.full_configurations(result.joint_names, result.q, q_fixed)
     # Visual geometry only: collision meshes would double the page for a hidden layer.
-    viz = MeshcatVisualizer(robot.model, None, visual_model(robot))
+    geom = visual_model(robot)
+    viz = _Visualizer(robot.model, None, geom)
+    if meshes == "light":
+        uses = [(p, _rgba(g)) for g in geom.geometryObjects if (p := file_of(g.meshPath))]
+        viz.light = LightMeshes(uses)
     with _quiet_warnings():
         viz.initViewer(viewer=root)
         viz.loadViewerModel(rootNodeName=ROBOT_NODE)
@@ -224,9 +251,10 @@ def static_html(
     *,
     time: float | None = None,
     hide: Sequence[str] = (),
+    meshes: str = "light",
 ) -> str:
     """The self-contained HTML page of `animate(result, robot)` (see `Scene.static_html`)."""
-    return animate(result, robot).static_html(time, hide)
+    return animate(result, robot, meshes=meshes).static_html(time, hide)
 
 
 def write_html(
@@ -236,9 +264,10 @@ def write_html(
     *,
     time: float | None = None,
     hide: Sequence[str] = (),
+    meshes: str = "light",
 ) -> Path:
     """Write the self-contained HTML page of `result` to `path`; return the path."""
-    return animate(result, robot).write_html(path, time, hide)
+    return animate(result, robot, meshes=meshes).write_html(path, time, hide)
 
 
 def _check_result(result: Result) -> None:
