@@ -6,6 +6,7 @@ that is interrupted while it starts never shows a traceback; `from alts_pin impo
 """
 
 from importlib import import_module
+from typing import TYPE_CHECKING
 
 from .errors import (
     AltsPinError,
@@ -16,6 +17,26 @@ from .errors import (
     RobotError,
     TaskError,
 )
+
+if TYPE_CHECKING:  # what type checkers see; at run time `__getattr__` loads them on first use
+    from .core.config import Config
+    from .paper.presets import paper_task
+    from .planner import METHODS, Method, plan
+    from .result import (
+        BasisTrial,
+        Cost,
+        Errors,
+        HistoryEntry,
+        LearnedBasis,
+        Limits,
+        Optimality,
+        Result,
+        ViaError,
+        ViaPoint,
+    )
+    from .robot import Robot
+    from .tasks import Task, Via, make_task
+    from .urdf import load_robot
 
 # public name → the module that defines it
 _LAZY = {
@@ -46,16 +67,35 @@ _LAZY = {
     "paper_task": ".paper.presets",
 }
 
-__all__ = [
+__all__ = [  # a literal list: type checkers read the public names from it
+    "METHODS",
     "AltsPinError",
+    "BasisTrial",
+    "Config",
     "ConfigError",
+    "Cost",
+    "Errors",
+    "HistoryEntry",
     "IKError",
+    "LearnedBasis",
+    "Limits",
+    "Method",
+    "Optimality",
     "PlanError",
+    "Result",
     "ResultError",
+    "Robot",
     "RobotError",
+    "Task",
     "TaskError",
+    "Via",
+    "ViaError",
+    "ViaPoint",
     "__version__",
-    *_LAZY,
+    "load_robot",
+    "make_task",
+    "paper_task",
+    "plan",
 ]
 
 

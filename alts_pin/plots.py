@@ -96,7 +96,7 @@ def _via_phase(result: Result, t: float) -> float:
 
 def kernel_count(result: Result) -> int:
     """Γ, the kernels per joint of a result's final basis."""
-    return len(result.basis["centers"][0])
+    return len(result.basis.centers[0])
 
 
 def _moving_joints(task: Task, limit: int) -> list[int]:
@@ -119,19 +119,19 @@ def bases(
     up to three joints; dashed lines mark the via points' phases.
     """
     s = np.linspace(0.0, 1.0, 400)
-    c_final = np.asarray(result.basis["centers"], float)
-    w_final = np.asarray(result.basis["widths"], float)
+    c_final = np.asarray(result.basis.centers, float)
+    w_final = np.asarray(result.basis.widths, float)
     D, n_k = c_final.shape
     js = list(joints) if joints is not None else _moving_joints(task, 3)
     stages = [("uniform start", uniform(D, n_k))]
     if result.bases:
         b0 = result.bases[0]
-        flag = "kept" if b0["kept"] else "reverted"
+        flag = "kept" if b0.kept else "reverted"
         stages.append(
-            (f"first basis learned (update {b0['update']}, {flag})",
-             Basis(np.asarray(b0["centers"], float), np.asarray(b0["widths"], float)))
+            (f"first basis learned (update {b0.update}, {flag})",
+             Basis(np.asarray(b0.centers, float), np.asarray(b0.widths, float)))
         )  # fmt: skip
-    kept = sum(1 for b in result.bases if b["kept"])
+    kept = sum(1 for b in result.bases if b.kept)
     stages.append(
         (f"final basis ({kept} of {len(result.bases)} changes kept)", Basis(c_final, w_final))
     )
@@ -189,24 +189,24 @@ def _joints_panel(ax_q, result: Result, task: Task) -> None:
 
 
 def _learning_panel(ax_c, result: Result) -> None:
-    roll = [h["rollouts"] for h in result.history]
-    cost = [h["cost"] for h in result.history]
+    roll = [h.rollouts for h in result.history]
+    cost = [h.cost for h in result.history]
     if roll:
         ax_c.plot(roll, cost, color=method_color(result.method), lw=1.4)
         for h in result.history:
-            if h["basis_event"]:
-                ax_c.plot(h["rollouts"], h["cost"], "x" if h["basis_event"] == "kept" else "o",
+            if h.basis_event:
+                ax_c.plot(h.rollouts, h.cost, "x" if h.basis_event == "kept" else "o",
                           color="k", mfc="none", ms=6)  # fmt: skip
         ax_c.set_yscale("log")
     ax_c.set_xlabel("rollouts")
     ax_c.set_ylabel("cost, eq. (31)")
-    ax_c.set_title(f"learning: {result.cost['initial']:.3e} → {result.cost['total']:.3e} "
+    ax_c.set_title(f"learning: {result.cost.initial:.3e} → {result.cost.total:.3e} "
                    "(× basis kept, ○ reverted)", fontsize=9)  # fmt: skip
     ax_c.grid(True, which="both", alpha=0.3)
 
 
 def _kernels_panel(ax_b, result: Result, task: Task) -> None:
-    b = Basis(np.asarray(result.basis["centers"], float), np.asarray(result.basis["widths"], float))
+    b = Basis(np.asarray(result.basis.centers, float), np.asarray(result.basis.widths, float))
     s = np.linspace(0.0, 1.0, 400)
     j = _moving_joints(task, 1)[0]
     ax_b.plot(s, normalized_kernels(s, b)[j], lw=1.0)
@@ -234,6 +234,6 @@ def _path_panel(ax_p, result: Result, task: Task) -> None:
     ax_p.set_aspect("equal", adjustable="datalim")
     ax_p.set_xlabel(f"{names[a]} [mm]")
     ax_p.set_ylabel(f"{names[c]} [mm]")
-    worst = max((e["cartesian_mm"] for e in result.errors["vias"]), default=0.0)
+    worst = max((e.cartesian_mm for e in result.errors.vias), default=0.0)
     ax_p.set_title(f"end-effector path (× vias, worst miss {worst:.2f} mm; ○ goal)", fontsize=9)
     ax_p.grid(True, alpha=0.3)

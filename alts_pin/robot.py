@@ -278,6 +278,10 @@ class Robot:
         pin.framesForwardKinematics(self.model, self.data, self.model_q(self.check_q(q)))
         return self.data.oMf[self.frame_id].copy()
 
+    def __repr__(self) -> str:
+        where = self.builtin or (self.urdf_path.name if self.urdf_path else "URDF text")
+        return f"Robot({self.name!r}, {self.nq} joints, frame {self.frame!r}, from {where})"
+
     def position(self, q: object) -> np.ndarray:
         """End-effector position (3,) in the world, metres."""
         return self.fk(q).translation.copy()

@@ -180,6 +180,14 @@ class Task:
                 f"duration {self.duration:g} s must be a whole number (>= 2) of dt = {self.dt:g} s"
             )
 
+    def __repr__(self) -> str:
+        vias = ", ".join(f"{v.t:g}" for v in self.vias)
+        return (
+            f"Task({self.robot.name!r}, {self.n_joints} joints, "
+            f"{len(self.vias)} via{'s' * (len(self.vias) != 1)}{f' at {vias} s' if vias else ''}, "
+            f"{self.duration:g} s, dt {self.dt:g} s)"
+        )
+
     @property
     def n_joints(self) -> int:
         """D, the number of planned joints."""

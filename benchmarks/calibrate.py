@@ -53,8 +53,8 @@ def _task(name: str):
 def _one(name, method, seed, options):
     task = _task(name)
     res = ap.plan(task, method, seed=seed, basis=TASKS[name][-1], **options)
-    err = max(v["joint_rad"] for v in res.errors["vias"])
-    return res.optimality.optimizer_gap, err, res.cost["total"], res.timing["plan_s"]
+    err = max(v.joint_rad for v in res.errors.vias)
+    return res.optimality.optimizer_gap, err, res.cost.total, res.timing["plan_s"]
 
 
 def main() -> None:

@@ -42,7 +42,7 @@ def test_robot_is_drawn_and_moves(name, tmp_path, monkeypatch):
     task = alts_pin.paper_task(alts_pin.load_robot(name))
     result = plan(task, "alts", seed=0, updates=30)
     page = viz.write_html(result, tmp_path / f"{name}.html")
-    t_via = result.vias[0]["t"]
+    t_via = result.vias[0].t
     shots = {
         "start": "#t=0",
         "via": f"#t={t_via}",

@@ -27,7 +27,7 @@ def test_scara_one_via_alts_passes_the_via_and_reaches_the_goal(scara):
     assert err.max() <= 1e-3, err
     assert np.abs(res.q[-1] - task.goal).max() <= 1e-3
     assert np.abs(res.qd[-1]).max() <= 1e-2
-    assert res.cost["total"] < 1e-2 * res.cost["initial"]
+    assert res.cost.total < 1e-2 * res.cost.initial
     np.testing.assert_array_equal(res.q[0], task.start)
 
 
@@ -44,8 +44,8 @@ def test_ur5_passes_the_landmark_within_a_millimetre():
     res = plan(task, "alts", seed=0)
     m = task.via_steps[0]
     assert np.linalg.norm(res.ee_path[m] - task.vias[0].position) <= 1e-3
-    assert res.errors["vias"][0]["cartesian_mm"] <= 1.0
-    assert np.abs(res.q[-1] - task.goal).max() <= 1e-3 and res.errors["goal_mm"] < 1.0
+    assert res.errors.vias[0].cartesian_mm <= 1.0
+    assert np.abs(res.q[-1] - task.goal).max() <= 1e-3 and res.errors.goal_mm < 1.0
     # the end-effector path is Pinocchio's FK of the planned q
     np.testing.assert_allclose(res.ee_path[m], task.robot.position(task.full_q(res.q[m])))
 
@@ -141,7 +141,7 @@ def test_scara_ilwr_pi2_beats_lwr_pi2_over_via_times(scara):
     mean = {}
     for method in ("lwr-pi2", "ilwr-pi2"):
         costs = [
-            plan(paper_task(scara, via=(tv,)), method, seed=s).cost["total"]
+            plan(paper_task(scara, via=(tv,)), method, seed=s).cost.total
             for tv in (1.25, 1.95)
             for s in (0, 1)
         ]

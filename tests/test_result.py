@@ -1,4 +1,4 @@
-"""Typed results: parts read by attribute and by key, JSON round trip, damaged files refused."""
+"""Typed results: attributes, reprs, sampling, exports, JSON round trip, damaged files refused."""
 
 import json
 
@@ -16,17 +16,19 @@ def result() -> Result:
     )
 
 
-def test_parts_are_typed_and_still_read_like_the_json(result):
+def test_parts_are_typed_and_read_by_attribute_only(result):
     assert isinstance(result.cost, Cost) and isinstance(result.errors, Errors)
     assert all(isinstance(h, HistoryEntry) for h in result.history)
-    assert result.cost["total"] == result.cost.total and result.cost.total > 0
-    assert result.errors["vias"][0]["joint_rad"] == result.errors.vias[0].joint_rad
-    assert result.history[-1]["rollouts"] == result.rollouts == 10 + 39 * 5
+    assert result.cost.total > 0 and result.cost.to_dict()["total"] == result.cost.total
+    assert result.errors.to_dict()["vias"][0]["joint_rad"] == result.errors.vias[0].joint_rad
+    assert result.history[-1].rollouts == result.rollouts == 10 + 39 * 5
     assert result.bases, "stall=1, patience=1 must try a basis"
-    assert all(b["kept"] == b.kept for b in result.bases)
-    assert np.asarray(result.basis["centers"]).shape == (3, 10)
-    with pytest.raises(KeyError):
-        result.cost["nope"]
+    assert np.asarray(result.basis.centers).shape == (3, 10)
+    # one way to read a result: the dict-style reads say what to write instead
+    with pytest.raises(TypeError, match=r"Cost is read by attribute \(cost.total for \['total'\]\)"):
+        result.cost["total"]
+    with pytest.raises(TypeError, match="read by attribute"):
+        "total" in result.cost  # noqa: B015
 
 
 def test_json_round_trip_keeps_every_value_and_the_layout(result, tmp_path):
@@ -76,7 +78,7 @@ def test_a_file_from_before_the_certificate_still_reads(result, tmp_path, how):
 
 def test_the_certificate_is_typed_and_consistent(result):
     o = result.optimality
-    assert isinstance(o, Optimality) and o["optimum"] == o.optimum
+    assert isinstance(o, Optimality)
     assert o.bound <= o.optimum <= result.cost.total
     assert o.optimizer_gap == pytest.approx(result.cost.total / o.optimum - 1, rel=1e-12)
     assert o.basis_gap == pytest.approx(o.optimum / o.bound - 1, rel=1e-12)
@@ -138,3 +140,44 @@ def test_garbage_is_our_error(tmp_path, text):
         Result.from_dict([1, 2])
     with pytest.raises(ap.ResultError, match="lacks 'robot'"):
         Result.from_dict({})
+
+
+def test_reprs_are_a_few_lines(result):
+    text = repr(result)
+    assert len(text.splitlines()) == 3 and len(text) < 400
+    assert text.startswith("Result('scara', 'alts', seed 0: ")
+    assert "cost " in text and " rad / " in text and "goal " in text
+    task = ap.paper_task("scara", via=1.5)
+    assert repr(task) == "Task('scara', 3 joints, 1 via at 1.5 s, 5 s, dt 0.01 s)"
+    assert repr(task.robot) == "Robot('scara', 4 joints, frame 'ee', from scara)"
+    assert "<b>alts</b> on scara" in result._repr_html_()  # the notebook view stays
+
+
+def test_sample_follows_the_integrator_between_grid_points(result):
+    q, qd, qdd = result.sample(result.t)  # on the grid: the result's own values, exactly
+    assert np.array_equal(q, result.q) and np.array_equal(qd, result.qd)
+    assert np.array_equal(qdd, result.qdd)
+    i, s = 120, 0.004  # 40 % into step 120
+    t = result.t[i] + s
+    q, qd, qdd = result.sample(t)
+    assert q.shape == qd.shape == qdd.shape == (3,)
+    # semi-implicit Euler: q̈ held, q̇ linear to q̇ᵢ₊₁, q advancing at q̇ᵢ₊₁
+    np.testing.assert_array_equal(qdd, result.qdd[i])
+    np.testing.assert_allclose(qd, result.qd[i] + s * result.qdd[i], rtol=1e-12)
+    np.testing.assert_allclose(q, result.q[i] + 0.4 * (result.q[i + 1] - result.q[i]), rtol=1e-9)
+    np.testing.assert_allclose(result.qd[i] + result.dt * result.qdd[i], result.qd[i + 1])
+    assert result.sample([0.5, 1.0, 4.999])[0].shape == (3, 3)
+    for bad in (-0.01, 5.01, float("nan")):
+        with pytest.raises(ap.AltsPinError, match=r"within \[0, 5\] s"):
+            result.sample(bad)
+
+
+def test_exports_are_methods_of_the_result(result, tmp_path):
+    from alts_pin import export
+
+    csv = result.to_csv(tmp_path / "r.csv")
+    assert csv.read_text() == export.write_csv(result, tmp_path / "same.csv").read_text()
+    yaml_path = result.to_trajectory(tmp_path / "r.yaml")
+    assert yaml_path.read_text().startswith("header:")
+    js = result.to_trajectory(tmp_path / "r.json")
+    assert json.loads(js.read_text())["joint_names"] == result.joint_names

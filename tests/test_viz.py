@@ -69,10 +69,10 @@ def test_page_holds_robot_geometry_markers_and_animation(results, name):
     where = np.asarray(via["matrix"], float).reshape(4, 4, order="F")[:3, 3]
     first = result.vias[0]
     expected = (
-        first["position"]
-        if first["position"] is not None
+        first.position
+        if first.position is not None
         else scene.robot.position(
-            viz.full_configurations(scene.robot, result.joint_names, first["q"])
+            viz.full_configurations(scene.robot, result.joint_names, first.q)
         )
     )
     np.testing.assert_allclose(where, expected, atol=1e-6)

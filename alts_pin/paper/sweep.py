@@ -41,23 +41,23 @@ def run_one(run: Run, keep: bool = False) -> tuple[dict, dict | None]:
     events = {"kept": 0, "reverted": 0}
     marks = []
     for h in res.history:
-        if h["basis_event"]:
-            events[h["basis_event"]] += 1
-            marks.append([h["update"], h["basis_event"]])
+        if h.basis_event:
+            events[h.basis_event] += 1
+            marks.append([h.update, h.basis_event])
     record = {
         "key": run.key,
         "settings": run.settings(),
         "cost": res.cost.to_dict(),
-        "trajectory_cost": trajectory_cost(res.cost["terms"]),
+        "trajectory_cost": trajectory_cost(res.cost.terms),
         "errors": res.errors.to_dict(),
-        "via_error_rad": max(v["joint_rad"] for v in res.errors["vias"]),
+        "via_error_rad": max(v.joint_rad for v in res.errors.vias),
         "updates": len(res.history),
         "rollouts": res.rollouts,
         "basis_events": events,
         # learning curve for the figures only (4 significant digits keep runs.jsonl small)
         "curve": {
-            "rollouts": [h["rollouts"] for h in res.history],
-            "cost": [float(f"{h['cost']:.4g}") for h in res.history],
+            "rollouts": [h.rollouts for h in res.history],
+            "cost": [float(f"{h.cost:.4g}") for h in res.history],
             "events": marks,
         },
         "wall_s": res.timing["plan_s"],

@@ -1,4 +1,4 @@
-"""The typed parts of a `Result`: frozen dataclasses that also read like the JSON's dicts."""
+"""The typed parts of a `Result`: frozen dataclasses, read by attribute."""
 
 from __future__ import annotations
 
@@ -11,21 +11,19 @@ from ..limits import JointLimits
 
 
 class _Part:
-    """Read access by key, as on the dicts the JSON holds: `part["name"]`, `keys()`, `get`."""
+    """A part is read by attribute (`result.cost.total`); `to_dict()` gives its JSON layout."""
 
-    def __getitem__(self, key: str) -> object:
-        if key not in self.keys():
-            raise KeyError(key)
-        return getattr(self, key)
+    def __getitem__(self, key: object) -> object:
+        # One way to read a result: a script written against the JSON's dicts is told how.
+        name = type(self).__name__
+        raise TypeError(
+            f"{name} is read by attribute ({name.lower()}.{key} for [{key!r}]); "
+            f"{name.lower()}.to_dict() gives the JSON layout"
+        )
 
-    def keys(self) -> list[str]:
-        return [f.name for f in fields(self)]  # type: ignore[arg-type]
-
-    def get(self, key: str, default: object = None) -> object:
-        return getattr(self, key) if key in self.keys() else default
-
-    def to_dict(self) -> dict:
-        return {k: _plain(getattr(self, k)) for k in self.keys()}
+    def to_dict(self) -> dict[str, object]:
+        """The part as the JSON file holds it: plain lists, numbers and strings."""
+        return {f.name: _plain(getattr(self, f.name)) for f in fields(self)}  # type: ignore[arg-type]
 
 
 @dataclass(frozen=True)

@@ -8,8 +8,9 @@ from dataclasses import dataclass, field, fields
 from pathlib import Path
 
 import numpy as np
+from numpy.typing import ArrayLike
 
-from ..errors import ResultError
+from ..errors import AltsPinError, ResultError
 from ..files import write_atomic
 from .parts import (
     BasisTrial,
@@ -73,6 +74,55 @@ class Result:
     def to_dict(self) -> dict:
         """The JSON layout: plain lists, numbers and strings, keys in field order."""
         return {f.name: _plain(getattr(self, f.name)) for f in fields(self)}
+
+    def __repr__(self) -> str:
+        verdict = {True: "ok", False: "NOT OK", None: "not checked"}[self.ok]
+        vias = ", ".join(
+            f"{v.joint_rad:.1e} rad / {v.cartesian_mm:.2f} mm" for v in self.errors.vias
+        )
+        return (
+            f"Result({self.robot!r}, {self.method!r}, seed {self.seed}: {verdict}; "
+            f"{len(self.joint_names)} joints × {len(self.t)} steps of {self.dt:g} s\n"
+            f"  cost {self.cost.total:.4e} (demonstration {self.cost.initial:.3e}); "
+            f"{len(self.history)} updates, {self.rollouts} rollouts\n"
+            f"  vias {vias or 'none'}; goal {self.errors.goal_mm:.3f} mm)"
+        )
+
+    def sample(self, t: ArrayLike) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """q, q̇, q̈ at time(s) `t` (s, within [0, duration]): (D,) each, or (len(t), D).
+
+        As the semi-implicit Euler integrator steps the grid (q̇ᵢ₊₁ = q̇ᵢ + dt q̈ᵢ, then
+        qᵢ₊₁ = qᵢ + dt q̇ᵢ₊₁): on [tᵢ, tᵢ₊₁), q̈ holds q̈ᵢ, q̇ goes linearly from q̇ᵢ to q̇ᵢ₊₁ and
+        q linearly from qᵢ to qᵢ₊₁ (at the speed q̇ᵢ₊₁); at the grid times the result's own
+        values come back exactly.
+        """
+        grid = np.asarray(self.t, dtype=float)
+        times = np.asarray(t, dtype=float)
+        lo, hi = float(grid[0]), float(grid[-1])
+        if (
+            not np.all(np.isfinite(times))
+            or times.min(initial=lo) < lo
+            or times.max(initial=hi) > hi
+        ):
+            raise AltsPinError(f"sample times must be within [{lo:g}, {hi:g}] s")
+        i = np.clip(np.searchsorted(grid, times, side="right") - 1, 0, len(grid) - 1)
+        nxt = np.minimum(i + 1, len(grid) - 1)
+        s = (times - grid[i])[..., None]
+        q, qd, qdd = (np.asarray(a, dtype=float) for a in (self.q, self.qd, self.qdd))
+        return q[i] + s * qd[nxt], qd[i] + s * qdd[i], qdd[i].copy()
+
+    def to_csv(self, path: str | os.PathLike[str]) -> Path:
+        """Write t, q, q̇, q̈ per joint as CSV (`alts_pin.export.write_csv`); return the path."""
+        from ..export import write_csv
+
+        return write_csv(self, path)
+
+    def to_trajectory(self, path: str | os.PathLike[str]) -> Path:
+        """Write the ROS `JointTrajectory` (`alts_pin.export.write_trajectory`: YAML for a
+        .yaml / .yml path, else JSON); return the path."""
+        from ..export import write_trajectory
+
+        return write_trajectory(self, path)
 
     def _repr_html_(self) -> str:
         """What a notebook shows for a result: the verdict first, then cost and errors."""

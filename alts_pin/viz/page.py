@@ -124,7 +124,7 @@ def render(scene: Scene, time: float | None, hide: tuple[str, ...]) -> str:
     if time is not None and not math.isfinite(float(time)):
         raise AltsPinError(f"time must be a finite number of seconds, got {time}")
     cam = scene.camera
-    vias = ", ".join(f"{v['t']:g} s" for v in r.vias) or "none"
+    vias = ", ".join(f"{v.t:g} s" for v in r.vias) or "none"
     caption = f"{r.robot} · {r.method} · via {vias} · {scene.duration:g} s"
     return _PAGE.format(
         title=html.escape(f"alts-pin: {r.robot} ({r.method}, seed {r.seed})"),

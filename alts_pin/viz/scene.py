@@ -343,10 +343,10 @@ def _draw_markers(
     goal = robot.position(robot.full_configurations(result.joint_names, result.goal, q_fixed))
     vias = []
     for v in result.vias:
-        if v.get("position") is not None:
-            vias.append(("landmark", np.asarray(v["position"], dtype=float)))
+        if v.position is not None:
+            vias.append(("landmark", np.asarray(v.position, dtype=float)))
         else:
-            q = robot.full_configurations(result.joint_names, v["q"], q_fixed)
+            q = robot.full_configurations(result.joint_names, v.q, q_fixed)
             vias.append(("via", robot.position(q)))
     pts = np.vstack([ee, start, goal, *[p for _, p in vias]])
     extent = float(np.ptp(pts, axis=0).max()) if len(pts) > 1 else 0.0

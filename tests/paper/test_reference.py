@@ -65,18 +65,18 @@ def test_same_discretisation_as_the_planner_and_below_every_planner():
         # eq. (31)'s trajectory terms recomputed from q alone equal the planner's own
         terms = ref.trajectory_terms(res.q, task.dt, task.goal, task.via_steps, vq)
         for k, v in terms.items():
-            assert v == pytest.approx(res.cost["terms"][k], rel=1e-9, abs=1e-9)
-        planner = sum(res.cost["terms"][k] for k in ref.TRAJECTORY_TERMS)
+            assert v == pytest.approx(res.cost.terms[k], rel=1e-9, abs=1e-9)
+        planner = sum(res.cost.terms[k] for k in ref.TRAJECTORY_TERMS)
         assert r.cost < planner
         assert ref.soft_for_task(task).cost < planner
         # with the forcing term: a bound on eq. (31) without its basis term, for any DMP
         dmp = make_dmp("ilwr", task, Config())
         bound = ref.soft_for_task(task, forcing=dmp)
-        assert bound.cost < res.cost["total"] - res.cost["terms"]["basis"]
+        assert bound.cost < res.cost.total - res.cost.terms["basis"]
         # its forcing is the planner's forcing when evaluated on the planner's trajectory
         qd, qdd = ref.derivatives(res.q, task.dt)
         f = dmp.tau_x**2 * qdd - dmp.alpha_x * (dmp.beta_x * (task.goal - res.q) - dmp.tau_x * qd)
-        assert 0.5 * (f[:-1] ** 2).sum() == pytest.approx(res.cost["terms"]["forcing"], rel=1e-6)
+        assert 0.5 * (f[:-1] ** 2).sum() == pytest.approx(res.cost.terms["forcing"], rel=1e-6)
 
 
 def test_rejects_a_via_on_the_fixed_end():
