@@ -25,7 +25,7 @@ def test_parts_are_typed_and_read_by_attribute_only(result):
     assert result.bases, "stall=1, patience=1 must try a basis"
     assert np.asarray(result.basis.centers).shape == (3, 10)
     # one way to read a result: the dict-style reads say what to write instead
-    with pytest.raises(TypeError, match=r"Cost is read by attribute \(cost.total for \['total'\]\)"):
+    with pytest.raises(TypeError, match=r"Cost is read by attribute \(cost.total for \['total'\]"):
         result.cost["total"]
     with pytest.raises(TypeError, match="read by attribute"):
         "total" in result.cost  # noqa: B015

@@ -71,9 +71,7 @@ def test_page_holds_robot_geometry_markers_and_animation(results, name):
     expected = (
         first.position
         if first.position is not None
-        else scene.robot.position(
-            viz.full_configurations(scene.robot, result.joint_names, first.q)
-        )
+        else scene.robot.position(viz.full_configurations(scene.robot, result.joint_names, first.q))
     )
     np.testing.assert_allclose(where, expected, atol=1e-6)
 
