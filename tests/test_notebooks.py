@@ -87,3 +87,6 @@ def test_notebook_runs(path, kernel_dir, tmp_path, monkeypatch):
         assert text in blob, f"{path.name}: no {text!r} in the outputs"
     if "text/html" in want_mimes:  # the meshcat view is inline (srcdoc), not a server's iframe
         assert '<iframe srcdoc="' in blob and "MeshCat.Viewer" in blob
+    # the viewer cells embed the light page: the saved notebook stays small (15 MB before)
+    size = len(nbformat.writes(nb).encode())
+    assert size < 5e6, f"{path.name} with its outputs is {size / 1e6:.1f} MB"
