@@ -188,7 +188,7 @@ def sweep(
     if todo:
         bar = _progress(len(runs), len(runs) - len(todo), f"{grid.robot} {grid.task}", quiet)
         try:
-            with open(path, "a", encoding="utf-8") as fh:
+            with open(path, "a", encoding="utf-8") as fh, _cluster_failures(scheduler, path):
                 for record, result in _execute(todo, keep, jobs, scheduler):
                     if result is not None:  # before the line: a listed run has its result file
                         results_dir.mkdir(exist_ok=True)
@@ -202,6 +202,22 @@ def sweep(
             bar.close()
     elapsed = time.perf_counter() - t0
     return SweepStats(len(runs), len(runs) - len(todo), n, elapsed, records)
+
+
+@contextlib.contextmanager
+def _cluster_failures(scheduler: str | None, path: Path) -> Iterator[None]:
+    """A run that fails on a Dask cluster, or the cluster lost, as one SweepError line (the
+    runs finished so far are in `path`); locally, a failure is a bug and keeps its traceback."""
+    try:
+        yield
+    except Exception as exc:
+        if scheduler is None or isinstance(exc, SweepError):
+            raise
+        first = (str(exc).strip().splitlines() or [""])[0]
+        raise SweepError(
+            f"the sweep on the dask cluster at {scheduler} stopped: {type(exc).__name__}: "
+            f"{first}; the finished runs are in {path}: rerun the same command to resume"
+        ) from None
 
 
 def _warn(message: str) -> None:

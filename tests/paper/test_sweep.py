@@ -82,6 +82,6 @@ def test_scheduler_without_dask_is_a_clear_error(tmp_path):
     grid = make_grid(
         "scara", via_times=(1.3,), seeds=1, methods=["ilwr-pi2"], options={"updates": 5}
     )
-    with pytest.raises(SweepError, match="pip install dask distributed"):
+    with pytest.raises(SweepError, match=r"pip install 'alts-pin\[dask\]'"):
         sweep(grid, tmp_path, jobs=1, quiet=True, scheduler="tcp://127.0.0.1:8786", log=quiet)
     assert not load_runs(tmp_path / RUNS_FILE)
