@@ -8,6 +8,7 @@ One module per sub-command: `robots`, `plan`, `show`, `reproduce`; `common` hold
 
 from __future__ import annotations
 
+import argparse
 import contextlib
 import os
 import re
@@ -15,17 +16,32 @@ import sys
 import warnings
 from collections.abc import Sequence
 
-from ..errors import AltsPinError
-from .base import PROG, Parser, UsageError
+# One BLAS thread unless the user sets another number: OpenBLAS starts its thread pool when
+# numpy is imported, and the idle threads spin through start-up (~0.24 CPU-s on 2 cores); the
+# planner runs BLAS on one thread anyway (threadpoolctl), so no result changes.
+for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
+    os.environ.setdefault(_var, "1")
+
+from ..errors import AltsPinError  # noqa: E402
+from .base import PROG, Parser, UsageError  # noqa: E402
 
 __all__ = ["main"]
 
 
+class _Version(argparse.Action):
+    """--version: the installed version, read only when asked (importlib.metadata costs
+    ~40 ms of every start-up)."""
+
+    def __call__(self, parser: argparse.ArgumentParser, *args: object) -> None:
+        from importlib import metadata
+
+        print(f"{PROG} {metadata.version('alts-pin')}")
+        parser.exit()
+
+
 def _build_parser() -> Parser:
     p = Parser(prog=PROG, description="Via-point trajectory learning on Pinocchio robots.")
-    from importlib import metadata
-
-    p.add_argument("--version", action="version", version=f"{PROG} {metadata.version('alts-pin')}")
+    p.add_argument("--version", action=_Version, nargs=0, help="show the version and exit")
     sub = p.add_subparsers(dest="command", metavar="COMMAND", parser_class=Parser)
     # the sub-commands load the library: here, inside main's handlers, so that Ctrl-C while
     # the program starts is the one line "interrupted" and not a traceback

@@ -8,9 +8,9 @@ import sys
 
 from ..core.config import Config, profile_options
 from ..errors import AltsPinError, ConfigError
-from ..paper.tables import percent
 from ..planner import METHODS, Method
 from ..result import Result
+from ..result.parts import percent
 from .base import PROG, UsageError
 
 

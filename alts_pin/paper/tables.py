@@ -11,6 +11,7 @@ import numpy as np
 
 from ..files import write_text
 from ..planner import METHODS
+from ..result.parts import percent
 from .grid import PASS_TOL, Grid
 from .runs import RUNS_FILE, load_runs
 from .summary import Cell, Summary, summarize
@@ -228,11 +229,6 @@ def _fmt_gaps(c: Cell | None) -> str:
     if c is None or c.optimizer_gap is None or c.basis_gap is None:
         return "—"
     return f"{1 + c.optimizer_gap:.2f}× · {percent(c.basis_gap)}"
-
-
-def percent(x: float) -> str:
-    """A gap as people read it: 0.079 %, 1.6 %, 63 %."""
-    return f"{100 * x:.2g} %" if abs(x) < 0.1 else f"{100 * x:.0f} %"
 
 
 def _fmt_pass(c: Cell | None, median: bool = False) -> str:

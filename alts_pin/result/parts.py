@@ -117,6 +117,11 @@ class Limits(_Part):
     joints: tuple[JointLimitsEntry, ...]
 
 
+def percent(x: float) -> str:
+    """A certificate's gap as people read it: 0.079 %, 1.6 %, 63 %."""
+    return f"{100 * x:.2g} %" if abs(x) < 0.1 else f"{100 * x:.0f} %"
+
+
 def _plain(value: object) -> object:
     """JSON-ready form of a part's value."""
     if isinstance(value, _Part):
