@@ -28,17 +28,22 @@ def urdf_of(name: str) -> str:
     return os.path.normpath(os.path.join(getModelPath(sub), sub))
 
 
-def page_bytes(name: str, meshes: str) -> tuple[int, float]:
-    """(bytes of the page, seconds to build it) of one robot's short plan."""
+def short_plan(name: str) -> tuple[object, object]:
+    """The robot and its short ilwr-exact plan."""
     import alts_pin
-    from alts_pin import viz
 
     robot = alts_pin.load_robot(urdf_of(name))
     idx = robot.joint_indices(robot.default_joints)
     mid, lo, hi = robot.middle()[idx], robot.lower[idx], robot.upper[idx]
     span = np.where(np.isfinite(hi - lo), hi - lo, 2.0)
     task = alts_pin.make_task(robot, mid - 0.1 * span, mid + 0.1 * span, [(1.5, mid)])
-    result = alts_pin.plan(task, "ilwr-exact", seed=0)
+    return robot, alts_pin.plan(task, "ilwr-exact", seed=0)
+
+
+def page_bytes(robot: object, result: object, meshes: str) -> tuple[int, float]:
+    """(bytes of the page, seconds to build it) of one robot's short plan."""
+    from alts_pin import viz
+
     t0 = time.perf_counter()
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")  # Pinocchio's notes on geometry it cannot draw
@@ -61,13 +66,18 @@ def main(argv: list[str] | None = None) -> int:
     for name in args.names or sorted(ROBOTS):
         row = f"{name:<28}"
         try:
+            robot, result = short_plan(name)
+        except AltsPinError as exc:
+            print(f"{row}  does not plan: {str(exc)[:90]}", flush=True)
+            continue
+        try:
             for mode in modes:
-                size, seconds = page_bytes(name, mode)
+                size, seconds = page_bytes(robot, result, mode)
                 row += f"{size / 1e6:10.2f}{seconds:7.1f}"
                 if mode == "light":
                     largest = max(largest, (size, name))
         except AltsPinError as exc:
-            row += f"  does not plan: {str(exc)[:90]}"
+            row += f"  plans, no page: {str(exc)[:90]}"
         print(row, flush=True)
     print(f"largest light page: {largest[1]} {largest[0] / 1e6:.2f} MB")
     return 0
