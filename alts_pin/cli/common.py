@@ -56,8 +56,9 @@ def require(extra: str, what: str) -> None:
 
     missing = [m for m in EXTRAS[extra] if importlib.util.find_spec(m) is None]
     if missing:
+        verb = "is" if len(missing) == 1 else "are"
         raise AltsPinError(
-            f"{what} needs {', '.join(missing)}, which is not installed: "
+            f"{what} needs {', '.join(missing)}, which {verb} not installed: "
             f"pip install 'alts-pin[{extra}]'"
         )
 

@@ -14,6 +14,7 @@ import os
 from collections.abc import Iterator, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Literal, get_args
 
 import meshcat
 import meshcat.geometry as mg
@@ -41,7 +42,8 @@ PATH_NODE = "ee_path"
 _COLORS = {"start": 0x2CA02C, "goal": 0x1F77B4, "landmark": 0xD62728, "via": 0xFF7F0E}
 _PATH_COLOR = 0xC800C8
 _MAX_FPS = 30.0  # frames of the animation per second at most (the grid has 100 at dt = 0.01)
-MESHES = ("light", "full")  # light: simplified to a page's budget (meshes.py); full: the files
+Meshes = Literal["light", "full"]  # light: simplified to a page's budget (meshes.py); full: files
+MESHES: tuple[str, ...] = get_args(Meshes)
 
 
 class _Visualizer(MeshcatVisualizer):
@@ -189,7 +191,7 @@ def animate(
     max_fps: float = _MAX_FPS,
     loop: bool = True,
     q_fixed: object = None,
-    meshes: str = "light",
+    meshes: Meshes = "light",
 ) -> Scene:
     """Show `result` moving: robot meshes, markers, end-effector path, animation at real time.
 
@@ -251,7 +253,7 @@ def static_html(
     *,
     time: float | None = None,
     hide: Sequence[str] = (),
-    meshes: str = "light",
+    meshes: Meshes = "light",
 ) -> str:
     """The self-contained HTML page of `animate(result, robot)` (see `Scene.static_html`)."""
     return animate(result, robot, meshes=meshes).static_html(time, hide)
@@ -264,7 +266,7 @@ def write_html(
     *,
     time: float | None = None,
     hide: Sequence[str] = (),
-    meshes: str = "light",
+    meshes: Meshes = "light",
 ) -> Path:
     """Write the self-contained HTML page of `result` to `path`; return the path."""
     return animate(result, robot, meshes=meshes).write_html(path, time, hide)
