@@ -80,7 +80,7 @@ def test_a_large_page_is_said_in_one_line(panda, tmp_path, capsys):
     assert main([*argv, "--html", str(tmp_path / "full.html"), "--full-meshes"]) == 0
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and re.match(r"alts-pin: warning: .*full\.html is 15\.\d MB", err[0])
-    assert "drop --full-meshes" in err[0]
+    assert "without --full-meshes (meshes='full' in Python) the meshes are simplified" in err[0]
 
 
 def test_simplify_keeps_the_shape():

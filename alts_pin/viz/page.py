@@ -1,9 +1,10 @@
 """The standalone HTML page of a scene: opens from disk, offline, with no server.
 
-It is meshcat's static page (its JavaScript inlined) with the commands decoded synchronously,
-then a short script that frames the camera and reads two optional URL fragment parameters:
-`#t=2.5` pauses the animation at 2.5 s, `hide=robot,path` hides parts of the scene (robot,
-markers, path, grid, axes).
+It is meshcat's static page (its JavaScript inlined) with the commands decoded synchronously
+(each large value, such as a mesh drawn several times, stored once), then a short script that
+frames the camera and reads two optional URL fragment parameters: `#t=2.5` pauses the
+animation at 2.5 s, `hide=robot,path` hides parts of the scene (robot, markers, path, grid,
+axes).
 """
 
 from __future__ import annotations
@@ -106,7 +107,7 @@ def large_page_note(path: Path, meshes: str) -> str | None:
     if size <= LARGE_PAGE:
         return None
     what = (
-        "drop --full-meshes (or meshes='full') for simplified meshes"
+        "without --full-meshes (meshes='full' in Python) the meshes are simplified"
         if meshes == "full"
         else "its meshes are simplified already; the animation and the robot's many parts "
         "make up the rest"
