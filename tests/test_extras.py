@@ -32,8 +32,8 @@ sys.exit(code)
 """
 
 
-def _run(argv: list[str], cwd) -> subprocess.CompletedProcess:
-    code = RUN.format(hide=HIDE, argv=argv)
+def _run(argv: list[str], cwd, hide: list[str] = HIDE) -> subprocess.CompletedProcess:
+    code = RUN.format(hide=hide, argv=argv)
     return subprocess.run(
         [sys.executable, "-c", code], cwd=cwd, capture_output=True, text=True, timeout=300
     )
@@ -56,10 +56,12 @@ def test_runtime_alone_plans_and_exports(tmp_path):
         ("viz", ["plan", "--urdf", "scara", "--html", "p.html"]),
         ("paper", ["plan", "--urdf", "scara", "--plot", "p.png"]),
         ("paper", ["reproduce", "--robot", "scara", "--quick"]),
+        ("dask", ["reproduce", "--robot", "scara", "--quick", "--scheduler", "tcp://127.0.0.1:9"]),
     ],
 )
 def test_an_extra_command_names_its_extra(extra, argv, tmp_path):
-    done = _run(argv, tmp_path)
+    # [dask] alone missing: the paper wing is there, the cluster's client is not
+    done = _run(argv, tmp_path, list(EXTRAS["dask"]) if extra == "dask" else HIDE)
     assert done.returncode == 1
     assert done.stderr.strip().splitlines() == [
         next(line for line in done.stderr.splitlines() if line.startswith("alts-pin: error:"))

@@ -8,10 +8,8 @@ import sys
 import time
 from pathlib import Path
 
-import pytest
 from _sweep import CLI_ARGS, ROOT, RUNS, quiet, small_grids, tables
 
-from alts_pin.paper.grid import SweepError, make_grid
 from alts_pin.paper.reproduce import reproduce
 from alts_pin.paper.runs import RUNS_FILE, load_runs
 from alts_pin.paper.sweep import sweep
@@ -70,18 +68,3 @@ def test_a_killed_sweep_resumes_with_the_missing_runs_only(reference_dir, tmp_pa
     assert [sum(int(x[k]) for x in said) for k in range(3)] == [RUNS, done, RUNS - done], out
     assert len(load_runs(runs)) == RUNS
     assert tables(tmp_path) == tables(reference_dir)
-
-
-def test_scheduler_without_dask_is_a_clear_error(tmp_path):
-    try:
-        import dask.distributed  # noqa: F401
-    except ImportError:
-        pass
-    else:
-        pytest.skip("dask.distributed is installed here")
-    grid = make_grid(
-        "scara", via_times=(1.3,), seeds=1, methods=["ilwr-pi2"], options={"updates": 5}
-    )
-    with pytest.raises(SweepError, match=r"pip install 'alts-pin\[dask\]'"):
-        sweep(grid, tmp_path, jobs=1, quiet=True, scheduler="tcp://127.0.0.1:8786", log=quiet)
-    assert not load_runs(tmp_path / RUNS_FILE)
