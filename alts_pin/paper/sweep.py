@@ -43,23 +43,23 @@ def run_one(run: Run, keep: bool = False) -> tuple[dict, dict | None]:
     events = {"kept": 0, "reverted": 0}
     marks = []
     for h in res.history:
-        if h["basis_event"]:
-            events[h["basis_event"]] += 1
-            marks.append([h["update"], h["basis_event"]])
+        if h.basis_event:
+            events[h.basis_event] += 1
+            marks.append([h.update, h.basis_event])
     record = {
         "key": run.key,
         "settings": run.settings(),
         "cost": res.cost.to_dict(),
         "trajectory_cost": trajectory_cost(task, res.q),
         "errors": res.errors.to_dict(),
-        "via_error_rad": max(v["joint_rad"] for v in res.errors["vias"]),
+        "via_error_rad": max(v.joint_rad for v in res.errors.vias),
         "updates": len(res.history),
         "rollouts": res.rollouts,
         "basis_events": events,
         # learning curve for the figures only (4 significant digits keep runs.jsonl small)
         "curve": {
-            "rollouts": [h["rollouts"] for h in res.history],
-            "cost": [float(f"{h['cost']:.4g}") for h in res.history],
+            "rollouts": [h.rollouts for h in res.history],
+            "cost": [float(f"{h.cost:.4g}") for h in res.history],
             "events": marks,
         },
         "wall_s": res.timing["plan_s"],
@@ -92,7 +92,7 @@ def _backend(scheduler: str | None) -> Iterator[None]:
     except ImportError:
         raise SweepError(
             "--scheduler needs dask's distributed scheduler, which is not installed: "
-            "pip install dask distributed"
+            "pip install 'alts-pin[dask]'"
         ) from None
     import joblib
 
@@ -190,7 +190,7 @@ def sweep(
     if todo:
         bar = _progress(len(runs), len(runs) - len(todo), f"{grid.robot} {grid.task}", quiet)
         try:
-            with open(path, "a", encoding="utf-8") as fh:
+            with open(path, "a", encoding="utf-8") as fh, _cluster_failures(scheduler, path):
                 for record, result in _execute(todo, keep, jobs, scheduler):
                     if result is not None:  # before the line: a listed run has its result file
                         results_dir.mkdir(exist_ok=True)
@@ -204,6 +204,22 @@ def sweep(
             bar.close()
     elapsed = time.perf_counter() - t0
     return SweepStats(len(runs), len(runs) - len(todo), n, elapsed, records)
+
+
+@contextlib.contextmanager
+def _cluster_failures(scheduler: str | None, path: Path) -> Iterator[None]:
+    """A run that fails on a Dask cluster, or the cluster lost, as one SweepError line (the
+    runs finished so far are in `path`); locally, a failure is a bug and keeps its traceback."""
+    try:
+        yield
+    except Exception as exc:
+        if scheduler is None or isinstance(exc, SweepError):
+            raise
+        first = (str(exc).strip().splitlines() or [""])[0]
+        raise SweepError(
+            f"the sweep on the dask cluster at {scheduler} stopped: {type(exc).__name__}: "
+            f"{first}; the finished runs are in {path}: rerun the same command to resume"
+        ) from None
 
 
 def _warn(message: str) -> None:

@@ -14,6 +14,7 @@ import os
 from collections.abc import Iterator, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Literal, get_args
 
 import meshcat
 import meshcat.geometry as mg
@@ -31,6 +32,7 @@ from ..robot import Robot
 from . import page
 from .camera import draw_grid, frame_camera, set_live_camera
 from .geometry import robot_of, visual_model
+from .meshes import LightMeshes, file_of
 from .obstacles import OBSTACLES_NODE, as_obstacles, draw_obstacles, obstacle_points
 
 #: Scene paths under the viewer's root (default "/meshcat").
@@ -41,6 +43,24 @@ PATH_NODE = "ee_path"
 _COLORS = {"start": 0x2CA02C, "goal": 0x1F77B4, "landmark": 0xD62728, "via": 0xFF7F0E}
 _PATH_COLOR = 0xC800C8
 _MAX_FPS = 30.0  # frames of the animation per second at most (the grid has 100 at dt = 0.01)
+Meshes = Literal["light", "full"]  # light: simplified to a page's budget (meshes.py); full: files
+MESHES: tuple[str, ...] = get_args(Meshes)
+
+
+class _Visualizer(MeshcatVisualizer):
+    """Pinocchio's visualizer, drawing mesh files as `LightMeshes` when given some."""
+
+    light: LightMeshes | None = None
+
+    def loadMeshFromFile(self, geometry_object: pin.GeometryObject) -> object:
+        g = geometry_object
+        obj = None if self.light is None else self.light.object(g.meshPath, _rgba(g))
+        return obj if obj is not None else super().loadMeshFromFile(geometry_object)
+
+
+def _rgba(g: pin.GeometryObject) -> tuple[float, float, float, float]:
+    r, gr, b, a = (float(c) for c in g.meshColor)
+    return (r, gr, b, a)
 
 
 class _Recorder:
@@ -174,6 +194,7 @@ def animate(
     loop: bool = True,
     q_fixed: object = None,
     obstacles: Sequence[object] | None = None,
+    meshes: Meshes = "light",
 ) -> Scene:
     """Show `result` moving: robot meshes, markers, end-effector path, animation at real time.
 
@@ -182,7 +203,11 @@ def animate(
     subsampled to at most `max_fps` per second; `loop` repeats the animation. Joints not
     planned stay at `q_fixed` (nq,) if given, else at `robot.default_q_fixed()`. `obstacles`
     (alts_pin.obstacles, or their dicts) are drawn too; by default the result's, if it has any.
+    `meshes`: "light" simplifies the robot's meshes to what a page carries
+    (`meshes.FACE_BUDGET`), "full" draws the mesh files as they are.
     """
+    if meshes not in MESHES:
+        raise AltsPinError(f"meshes must be one of {', '.join(MESHES)}, got {meshes!r}")
     _check_result(result)
     robot = robot_of(result) if robot is None else robot
     if not set(result.joint_names) <= set(robot.joint_names):
@@ -203,7 +228,11 @@ def animate(
     t = np.asarray(result.t, dtype=float)
     Q = robot.full_configurations(result.joint_names, result.q, q_fixed)
     # Visual geometry only: collision meshes would double the page for a hidden layer.
-    viz = MeshcatVisualizer(robot.model, None, visual_model(robot))
+    geom = visual_model(robot)
+    viz = _Visualizer(robot.model, None, geom)
+    if meshes == "light":
+        uses = [(p, _rgba(g)) for g in geom.geometryObjects if (p := file_of(g.meshPath))]
+        viz.light = LightMeshes(uses)
     with _quiet_warnings():
         viz.initViewer(viewer=root)
         viz.loadViewerModel(rootNodeName=ROBOT_NODE)
@@ -232,9 +261,10 @@ def static_html(
     *,
     time: float | None = None,
     hide: Sequence[str] = (),
+    meshes: Meshes = "light",
 ) -> str:
     """The self-contained HTML page of `animate(result, robot)` (see `Scene.static_html`)."""
-    return animate(result, robot).static_html(time, hide)
+    return animate(result, robot, meshes=meshes).static_html(time, hide)
 
 
 def write_html(
@@ -244,9 +274,10 @@ def write_html(
     *,
     time: float | None = None,
     hide: Sequence[str] = (),
+    meshes: Meshes = "light",
 ) -> Path:
     """Write the self-contained HTML page of `result` to `path`; return the path."""
-    return animate(result, robot).write_html(path, time, hide)
+    return animate(result, robot, meshes=meshes).write_html(path, time, hide)
 
 
 def _check_result(result: Result) -> None:
@@ -322,10 +353,10 @@ def _draw_markers(
     goal = robot.position(robot.full_configurations(result.joint_names, result.goal, q_fixed))
     vias = []
     for v in result.vias:
-        if v.get("position") is not None:
-            vias.append(("landmark", np.asarray(v["position"], dtype=float)))
+        if v.position is not None:
+            vias.append(("landmark", np.asarray(v.position, dtype=float)))
         else:
-            q = robot.full_configurations(result.joint_names, v["q"], q_fixed)
+            q = robot.full_configurations(result.joint_names, v.q, q_fixed)
             vias.append(("via", robot.position(q)))
     pts = np.vstack([ee, start, goal, *[p for _, p in vias]])
     extent = float(np.ptp(pts, axis=0).max()) if len(pts) > 1 else 0.0
