@@ -1,9 +1,15 @@
-"""Writing output files whole or not at all: a temporary file beside the target, then a rename.
+"""Files whole or not at all: outputs written through a temporary file and a rename, inputs read
+only from regular files and only up to a size bound.
 
 The new file gets the permissions a plain `open(path, "w")` would give (the user's umask), a
 symlink is followed to its target (the link stays a link), and a target that is not a regular
 file (a device such as /dev/stdout, a named pipe) is written directly, since it cannot be
-replaced by a rename. No temporary file survives an error or a signal that Python sees.
+replaced by a rename. No temporary file survives an error or a signal that Python sees, and an
+OS error names the file the caller gave, never the temporary one.
+
+An input (`read_bounded`) is opened without blocking (a FIFO with no writer would hang), checked
+to be a regular file on the open descriptor (no race with a rename), and read up to its bound:
+a device, a pipe or a file that grows past the bound is refused with a line that says which.
 """
 
 from __future__ import annotations
@@ -16,7 +22,12 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import IO
 
-__all__ = ["sha256_of", "write_atomic", "write_bytes", "write_text"]
+from .errors import AltsPinError
+
+__all__ = ["file_kind", "read_bounded", "sha256_of", "write_atomic", "write_bytes", "write_text"]
+
+#: Bytes a hashed file (`sha256_of`) may have: a URDF or a mesh, never a device's stream.
+MAX_HASHED_BYTES = 256 * 2**20
 
 
 def _umask() -> int:
@@ -29,9 +40,17 @@ def write_atomic(
     path: str | os.PathLike, write: Callable[[IO], None], binary: bool = False
 ) -> Path:
     """Call `write(fh)` on a file (text, or bytes with `binary`) that becomes `path` only once
-    it is complete."""
+    it is complete. An OSError names `path`."""
+    try:
+        return _write_atomic(Path(path), write, binary)
+    except OSError as exc:
+        if exc.filename == str(path):
+            raise
+        raise OSError(exc.errno, exc.strerror or str(exc), str(path)) from None
+
+
+def _write_atomic(path: Path, write: Callable[[IO], None], binary: bool) -> Path:
     how, encoding = ("wb", None) if binary else ("w", "utf-8")
-    path = Path(path)
     target = path.resolve() if path.is_symlink() else path
     try:
         mode = target.stat().st_mode
@@ -69,11 +88,60 @@ def write_bytes(path: str | os.PathLike, data: bytes) -> Path:
     return write_atomic(path, lambda fh: fh.write(data), binary=True)
 
 
+# ---- inputs --------------------------------------------------------------------------------
+_KINDS = (
+    (stat.S_ISDIR, "a folder"),
+    (stat.S_ISFIFO, "a named pipe (FIFO)"),
+    (stat.S_ISCHR, "a character device"),
+    (stat.S_ISBLK, "a block device"),
+    (stat.S_ISSOCK, "a socket"),
+)
+
+
+def file_kind(mode: int) -> str:
+    """What a file of this `st_mode` is, in words: "a regular file", "a folder", "a FIFO"..."""
+    return next((what for test, what in _KINDS if test(mode)), "a regular file")
+
+
+def read_bounded(
+    path: str | os.PathLike,
+    limit: int,
+    what: str = "file",
+    error: type[AltsPinError] = AltsPinError,
+) -> bytes:
+    """The bytes of the regular file `path`, at most `limit` of them; otherwise `error` with
+    one line naming `what` and the file: not found, a folder, a device or pipe, too large."""
+    name = os.fspath(path)
+    try:
+        fd = os.open(name, os.O_RDONLY | os.O_NONBLOCK | getattr(os, "O_CLOEXEC", 0))
+    except FileNotFoundError:
+        raise error(f"{what} {name!r} not found") from None
+    except IsADirectoryError:
+        raise error(f"{what} {name!r} is a folder, not a file") from None
+    except OSError as exc:
+        raise error(f"cannot read {what} {name!r}: {exc.strerror or exc}") from None
+    info = os.fstat(fd)
+    if not stat.S_ISREG(info.st_mode):
+        os.close(fd)
+        raise error(f"{what} {name!r} is {file_kind(info.st_mode)}, not a regular file")
+    with os.fdopen(fd, "rb") as fh:
+        if info.st_size > limit:
+            raise error(f"{what} {name!r} has {info.st_size:,} bytes; at most {limit:,} are read")
+        try:
+            data = fh.read(limit + 1)  # a file that grows while it is read is cut here
+        except OSError as exc:
+            raise error(f"cannot read {what} {name!r}: {exc.strerror or exc}") from None
+    if len(data) > limit:
+        raise error(f"{what} {name!r} has more than {limit:,} bytes; at most {limit:,} are read")
+    return data
+
+
 def sha256_of(path: str | os.PathLike | None, text: str | None = None) -> str | None:
-    """SHA-256 of a file's bytes (or of `text` when there is no file); None if it is gone."""
+    """SHA-256 of a regular file's bytes (or of `text` when there is no file); None if it is
+    gone, not a regular file or larger than MAX_HASHED_BYTES."""
     if path is not None:
         try:
-            return hashlib.sha256(Path(path).read_bytes()).hexdigest()
-        except OSError:
+            return hashlib.sha256(read_bounded(path, MAX_HASHED_BYTES)).hexdigest()
+        except AltsPinError:
             return None
     return hashlib.sha256(text.encode()).hexdigest() if text is not None else None

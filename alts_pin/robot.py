@@ -25,6 +25,7 @@ import numpy as np
 import pinocchio as pin
 
 from . import ik as ik_mod
+from . import meshes
 from .chains import frame_id_of
 from .errors import RobotError, TaskError
 
@@ -70,11 +71,13 @@ class Robot:
     lower: np.ndarray = field(repr=False)
     upper: np.ndarray = field(repr=False)
     velocity_limit: np.ndarray = field(repr=False)
-    # URDF text when the model was built from memory (no file), for the lazy geometry models.
+    # The checked URDF text the model was built from (`urdfdoc`): the geometry models are built
+    # from it too, never from the file again.
     urdf_xml: str | None = field(default=None, repr=False)
     builtin: str | None = None
     mimic: tuple[Mimic, ...] = field(default=(), repr=False)
     default_joints: tuple[str, ...] = field(default=(), repr=False)
+    urdf_sha256: str | None = field(default=None, repr=False)  # of the URDF bytes as read
 
     def __post_init__(self) -> None:
         joints = list(self.model.joints)[1:]
@@ -345,19 +348,18 @@ class Robot:
         return self._geometry(pin.GeometryType.COLLISION)
 
     def _geometry(self, kind: pin.GeometryType) -> pin.GeometryModel:
-        dirs = list(self.package_dirs)
+        """The geometry of the checked URDF text; every mesh found and bounded first, a failure
+        naming the mesh and the reason (`meshes`)."""
+        refs = meshes.references(self.urdf_xml, kind == pin.GeometryType.VISUAL)
+        dirs = meshes.search_dirs(self.package_dirs, self.urdf_path, refs)
+        files = meshes.check(refs, dirs, self.name)
         try:
             with c_stderr_captured() as log:
-                if self.urdf_path is not None:
-                    return pin.buildGeomFromUrdf(
-                        self.model, str(self.urdf_path), kind, package_dirs=dirs
-                    )
                 return pin.buildGeomFromUrdfString(
                     self.model, self.urdf_xml, kind, package_dirs=dirs
                 )
         except (ValueError, RuntimeError, OSError) as exc:
-            why = _first_line(str(exc)) or urdfdom_reason(log)
-            raise RobotError(f"cannot load the geometry of {self.name}: {why}") from None
+            raise meshes.failure(self.name, exc, urdfdom_reason(log), refs, files) from None
 
 
 # ---- urdfdom writes its parse errors to the C-level stderr: capture them -----------------
@@ -369,10 +371,15 @@ def c_stderr_captured() -> Iterator[list[str]]:
     try:
         sys.stderr.flush()
         saved = os.dup(2)
+        tmp = tempfile.TemporaryFile()
     except (OSError, ValueError, AttributeError):
-        yield log  # no usable fd 2 (embedded interpreter): nothing to capture
+        # no usable fd 2 (embedded interpreter), no descriptor or temporary folder left (limits
+        # of the process, TMPDIR gone): nothing is captured, the parse still runs
+        with contextlib.suppress(NameError, OSError):
+            os.close(saved)
+        yield log
         return
-    with tempfile.TemporaryFile() as tmp:
+    with tmp:
         os.dup2(tmp.fileno(), 2)
         try:
             yield log
@@ -392,7 +399,3 @@ def urdfdom_reason(log: list[str]) -> str:
         if line.strip().startswith("Error:")
     ]
     return "; ".join(r for r in reasons if r)
-
-
-def _first_line(text: str) -> str:
-    return text.strip().splitlines()[0] if text.strip() else ""

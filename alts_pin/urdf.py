@@ -8,7 +8,6 @@ urdfdom's parse failures into RobotError messages. Revolute, continuous and pris
 
 from __future__ import annotations
 
-import math
 import os
 import xml.etree.ElementTree as ET
 from collections.abc import Sequence
@@ -17,12 +16,14 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 
+from . import urdfdoc
 from .chains import default_frame, frame_id_of, planned_joints
 from .errors import RobotError
 from .robot import CONTINUOUS, Mimic, Robot, c_stderr_captured, urdfdom_reason
+from .urdfdoc import MAX_URDF_JOINTS, UrdfDocument
 from .urdfgen import GENERATORS
 
-__all__ = ["KNOWN_ROBOTS", "ROBOTS_DIR", "load_robot"]
+__all__ = ["KNOWN_ROBOTS", "MAX_URDF_JOINTS", "ROBOTS_DIR", "load_robot"]
 
 #: Known robot names and their default end-effector frames.
 KNOWN_ROBOTS: dict[str, str] = {"ur5": "tool0", "scara": "ee", "planar10": "ee"}
@@ -58,7 +59,7 @@ def load_robot(
         # Non-editable install: robots/ is not shipped, the generator text is the same model.
         xml = GENERATORS[key]()
         built = _build_from_xml(xml, key)
-        return _make_robot(key, built, frame, None, extra, xml, builtin=key)
+        return _make_robot(key, built, frame, None, extra, builtin=key)
 
     path = Path(name_or_path)
     text = str(name_or_path)
@@ -74,11 +75,12 @@ def load_robot(
             f"unknown robot {text!r}: known robots are {', '.join(KNOWN_ROBOTS)} "
             "(or give the path of a URDF file)"
         )
-    if not path.exists():
+    if not os.path.lexists(path):
         raise RobotError(f"URDF file not found: {text}")
-    if not path.is_file():
-        raise RobotError(f"not a URDF file (a folder?): {text}")
-    path = path.resolve()
+    try:
+        path = path.resolve()
+    except OSError as exc:  # a relative path in a working folder that was deleted
+        raise RobotError(f"cannot find URDF file {text}: {exc.strerror or exc}") from None
     built = _build_from_file(path)
     parents = [str(p) for p in (path.parent, *list(path.parents)[1:3])]
     name = built[0].name or path.stem
@@ -106,86 +108,36 @@ def _ur5_urdf() -> tuple[Path, tuple[str, ...]]:
     )
 
 
-def _build_from_file(path: Path) -> tuple[pin.Model, ET.Element]:
-    try:
-        root = ET.parse(path).getroot()
-    except ET.ParseError as exc:
-        raise RobotError(f"malformed URDF {path}: not well-formed XML ({exc})") from None
-    except OSError as exc:
-        raise RobotError(f"cannot read URDF {path}: {exc.strerror or exc}") from None
-    return _build(root, str(path), lambda: pin.buildModelFromUrdf(str(path)), f"URDF {path}")
+def _build_from_file(path: Path) -> tuple[pin.Model, UrdfDocument]:
+    return _build(urdfdoc.read(path))
 
 
-def _build_from_xml(xml: str, name: str) -> tuple[pin.Model, ET.Element]:
-    return _build(ET.fromstring(xml), name, lambda: pin.buildModelFromXML(xml), f"URDF for {name}")
+def _build_from_xml(xml: str, name: str) -> tuple[pin.Model, UrdfDocument]:
+    return _build(urdfdoc.parse(xml, f"URDF for {name}"))
 
 
-def _build(root: ET.Element, where: str, build, what: str) -> tuple[pin.Model, ET.Element]:
-    """Check the parsed XML, then let Pinocchio build the model; urdfdom's own complaint (on C
-    stderr) becomes the error's reason."""
-    _check_root(root, where)
+def _build(doc: UrdfDocument) -> tuple[pin.Model, UrdfDocument]:
+    """Let Pinocchio build the model from the checked document's text (never from the file,
+    which its own parser may read differently); urdfdom's complaint (on C stderr) becomes the
+    error's reason."""
     with c_stderr_captured() as log:
         try:
-            return build(), root
+            return pin.buildModelFromXML(doc.text), doc
         except (ValueError, RuntimeError) as exc:
             error = exc
-    raise RobotError(f"malformed {what}: {urdfdom_reason(log) or error}")
-
-
-#: The most joints a URDF may have (a humanoid with hands has ~60); checked on the XML, before
-#: Pinocchio builds anything (model building and our chains grow quickly with the size).
-MAX_URDF_JOINTS = 300
-
-
-def _check_root(root: ET.Element, where: str) -> None:
-    """What Pinocchio and urdfdom accept silently but a plan cannot use: too many joints, a
-    zero joint axis, numbers that are not finite."""
-    if root.tag != "robot":
-        raise RobotError(f"malformed URDF {where}: root element is <{root.tag}>, expected <robot>")
-    joints = root.findall("joint")
-    if len(joints) > MAX_URDF_JOINTS:
-        raise RobotError(
-            f"URDF {where} has {len(joints)} joints; at most {MAX_URDF_JOINTS} are loaded"
-        )
-    for joint in joints:
-        name = joint.get("name", "?")
-        for tag, attr in (("origin", "xyz"), ("origin", "rpy"), ("axis", "xyz"), ("limit", None)):
-            for el in joint.findall(tag):
-                values = [el.get(attr)] if attr else list(el.attrib.values())
-                for text in filter(None, values):
-                    _check_numbers(text, f"URDF {where}: joint {name!r} <{tag}>")
-        axis = joint.find("axis")
-        if joint.get("type") in ("revolute", "continuous", "prismatic") and axis is not None:
-            try:
-                xyz = [float(x) for x in axis.get("xyz", "1 0 0").split()]
-            except ValueError:
-                xyz = []
-            if len(xyz) != 3 or not any(xyz):
-                raise RobotError(
-                    f"URDF {where}: joint {name!r} has axis {axis.get('xyz')!r}; an axis needs "
-                    "three numbers, not all zero"
-                )
-
-
-def _check_numbers(text: str, where: str) -> None:
-    try:
-        values = [float(x) for x in text.split()]
-    except ValueError:
-        return  # not numbers (e.g. an effort name): urdfdom says what it thinks of them
-    if not all(math.isfinite(v) and abs(v) < 1e12 for v in values):
-        raise RobotError(f"{where} has {text!r}: every number must be finite (and below 1e12)")
+    raise RobotError(f"malformed {doc.where}: {urdfdom_reason(log) or error}")
 
 
 def _make_robot(
     name: str,
-    built: tuple[pin.Model, ET.Element],
+    built: tuple[pin.Model, UrdfDocument],
     frame: str | None,
     path: Path | None,
     package_dirs: tuple[str, ...],
-    xml: str | None = None,
     builtin: str | None = None,
 ) -> Robot:
-    model, root = built
+    model, doc = built
+    root = doc.root
     _check_joints(model, name)
     mimic = _mimic(root, model, name)
     followers = {m.joint for m in mimic}
@@ -209,7 +161,8 @@ def _make_robot(
         lower=lower,
         upper=upper,
         velocity_limit=np.array(model.velocityLimit, dtype=float),
-        urdf_xml=xml,
+        urdf_xml=doc.text,
+        urdf_sha256=doc.sha256,
         builtin=builtin,
         mimic=mimic,
         default_joints=planned_joints(model, fid, followers),

@@ -14,7 +14,7 @@ FLOORS = {
     **dict.fromkeys(
         ("files", "robot", "urdf", "urdfgen", "tasks", "demo", "limits", "result", "export"), 2
     ),
-    **dict.fromkeys(("ik", "chains"), 2),
+    **dict.fromkeys(("ik", "chains", "urdfdoc", "meshes", "arguments"), 2),
     **dict.fromkeys(("checks", "planner"), 2),
     **dict.fromkeys(("plots", "viz", "paper"), 3),
     **dict.fromkeys(("cli", "experiments", "__main__"), 4),

@@ -44,7 +44,7 @@ def test_unknown_name_lists_known():
 def test_missing_file(tmp_path):
     with pytest.raises(RobotError, match="URDF file not found"):
         load_robot(tmp_path / "nope.urdf")
-    with pytest.raises(RobotError, match="not a URDF file"):
+    with pytest.raises(RobotError, match="is a folder, not a regular file"):
         load_robot(tmp_path)
 
 

@@ -1,7 +1,7 @@
 """The robot to draw: the result's robot (`robot_of`) and its visual geometry.
 
-A URDF's `package://NAME/...` meshes that the robot's package folders miss are also looked for
-above the URDF file; a URDF without any visual geometry is drawn as a stick figure.
+Meshes are found and checked by `Robot.visual_model` (alts_pin/meshes.py); a URDF without any
+visual geometry is drawn as a stick figure.
 """
 
 from __future__ import annotations
@@ -15,7 +15,7 @@ import pinocchio as pin
 
 from ..errors import RobotError
 from ..result import Result
-from ..robot import Robot, c_stderr_captured
+from ..robot import Robot
 from ..urdf import KNOWN_ROBOTS, load_robot
 
 
@@ -36,51 +36,12 @@ def robot_of(result: Result, package_dirs: Sequence[str | os.PathLike[str]] | No
 
 
 def visual_model(robot: Robot) -> pin.GeometryModel:
-    """The robot's visual geometry; a stick figure when its URDF has none.
-
-    `package://NAME/...` meshes that `robot.package_dirs` miss are also looked for above the
-    URDF file: in the parent of its ancestor folder named NAME (where such packages live).
-    """
-    try:
-        geom = robot.visual_model
-    except RobotError as first:
-        extra = _guess_package_dirs(robot.urdf_path)
-        if not extra:
-            raise _with_hint(first) from None
-        try:
-            # urdfdom prints parse messages on the C-level stderr; the error we raise says
-            # what failed.
-            with c_stderr_captured():
-                geom = pin.buildGeomFromUrdf(
-                    robot.model,
-                    str(robot.urdf_path),
-                    pin.GeometryType.VISUAL,
-                    package_dirs=[*robot.package_dirs, *extra],
-                )
-        except (ValueError, RuntimeError, OSError):
-            raise _with_hint(first) from None
+    """The robot's visual geometry (`Robot.visual_model`: its meshes found and checked, a
+    failure naming the mesh); a stick figure when its URDF has none."""
+    geom = robot.visual_model
     if len(geom.geometryObjects) == 0:
         geom = _stick_figure(robot.model)
     return geom
-
-
-def _with_hint(exc: RobotError) -> RobotError:
-    return RobotError(
-        f"{exc}; give the folder that package:// URIs resolve against "
-        "(--package-dir DIR, or load_robot(..., package_dirs=[DIR]))"
-    )
-
-
-def _guess_package_dirs(urdf: Path | None) -> list[str]:
-    if urdf is None or not Path(urdf).is_file():
-        return []
-    text = Path(urdf).read_text(encoding="utf-8", errors="replace")
-    names = {m.split("/", 1)[0] for m in text.split("package://")[1:] if m}
-    found = []
-    for parent in Path(urdf).resolve().parents:
-        if parent.name in names and parent.parent not in found:
-            found.append(str(parent.parent))
-    return found
 
 
 def _stick_figure(model: pin.Model) -> pin.GeometryModel:
