@@ -1,32 +1,48 @@
 """Demonstrations: a user's recording of the planned joints (a CSV or arrays) on the task grid.
 
-CSV format: one row per sample, comma-separated; the first column is the time (s), then one
-column per planned joint (rad, or m for a prismatic joint). A header line is optional (it may
-start with `#`); with one, `read_csv(path, joints=...)` takes the columns by joint name, in the
-order of `joints`, and columns named `<joint>.velocity` or `<joint>.acceleration` (as the
-`--csv` export writes them) are left out. Without a header, the columns follow the planned
-joints' order. Times must be finite and strictly increasing; they are shifted to start at 0,
-and a demonstration lasting longer or shorter than the task is time-scaled to its duration (a
-note says by how much) unless exact time is asked for, which refuses it instead.
+CSV format (read by the `csv` module: quoted cells, `#` comment lines): one row per sample, a
+time (s) and one column per planned joint (rad, or m for a prismatic joint). A header line is
+optional (it may start with `#`); with one, the time is the column named `t` or `time` (else
+column 0, and a note says so), and `read_csv(path, joints=...)` takes the joint columns by name
+(exactly, or without outer spaces), in the order of `joints`; other columns (`<joint>.velocity`
+and `.acceleration` as the `--csv` export writes them, the unnamed index of pandas' `to_csv`)
+are left out. Without a header, column 0 is the time and the others follow the planned joints'
+order. Times must be finite and strictly increasing; they are shifted to start at 0, and a
+demonstration lasting longer or shorter than the task is time-scaled to its duration (a note
+says by how much) unless exact time is asked for, which refuses it instead.
 """
 
 from __future__ import annotations
 
+import csv
+import io
 import logging
 import math
 import os
 from collections.abc import Sequence
-from pathlib import Path
 
 import numpy as np
 
 from .errors import TaskError
+from .export import csv_name
+from .files import read_bounded
 
 __all__ = ["Demonstration", "fit_times", "on_grid", "read_csv"]
 
 _log = logging.getLogger(__name__)
 _DERIVATIVES = (".velocity", ".acceleration")
 _DURATION_TOL = 1e-6  # relative: a duration this close to the task's is the task's
+_TIME_NAMES = ("t", "time")
+#: The largest demonstration file read (20,000 steps × 50 joints in full precision is ~25 MB).
+MAX_DEMO_BYTES = 64 * 2**20
+#: A joint value (rad or m) and a time (s) beyond these are no recording of a robot's motion:
+#: refused with their line (1e308 would overflow the derivatives, and be blamed on the noise).
+MAX_VALUE = 1e6
+MAX_TIME = 1e11  # s: Unix times (~1.8e9) are fine
+_too_large = (
+    f"a joint value beyond ±{MAX_VALUE:g} (rad or m) or a time beyond ±{MAX_TIME:g} s is no "
+    "recording of a robot's motion"
+)
 
 
 class Demonstration(tuple):
@@ -66,55 +82,68 @@ def read_csv(
     `duration` (the task's, s) the times are also scaled to it, or with `exact_time` a
     demonstration of another duration is refused; `Demonstration.note` says what was done.
     """
-    path = Path(path)
-    where = f"demonstration {str(path)!r}"
-    if not path.is_file():
-        raise TaskError(f"demonstration file {str(path)!r} not found")
+    if not isinstance(path, str | os.PathLike):
+        raise TaskError(f"a demonstration file is a path, got {type(path).__name__}")
+    where = f"demonstration {os.fspath(path)!r}"
+    data = read_bounded(path, MAX_DEMO_BYTES, "demonstration file", TaskError)
     try:
-        text = path.read_text(encoding="utf-8-sig")
-    except (OSError, UnicodeDecodeError) as exc:
-        raise TaskError(f"cannot read {where}: {exc}") from None
+        text = data.decode("utf-8-sig")
+    except UnicodeDecodeError as exc:
+        raise TaskError(f"cannot read {where}: not UTF-8 text ({exc.reason})") from None
     header, rows, lines = _parse(text, where)
     if len(rows) < 2 or len(rows[0]) < 2:
         raise TaskError(f"{where} needs columns t, q1..qD and 2+ rows")
-    data = np.array(rows, dtype=float)
-    q, columns = _columns(data[:, 1:], header, joints, where)
-    _check_values(data[:, 0], q, lines, where)
-    t, note = fit_times(data[:, 0], duration, exact_time=exact_time)
-    return Demonstration(t, q, columns, note)
+    table = np.array(rows, dtype=float)
+    time_col, notes = _time_column(header)
+    q, columns = _columns(table, header, time_col, joints, where)
+    _check_values(table[:, time_col], q, lines, where)
+    t, note = fit_times(table[:, time_col], duration, exact_time=exact_time)
+    return Demonstration(t, q, columns, "; ".join(filter(None, [*notes, note])))
 
 
 def _parse(text: str, where: str) -> tuple[list[str] | None, list[list[float]], list[int]]:
-    """(header names or None, rows of numbers, the line number of each row)."""
+    """(header names or None, rows of numbers, the line number of each row), read by the csv
+    module: quoted cells, a `#` before the header, comment lines, blank lines."""
     header: list[str] | None = None
     rows: list[list[float]] = []
     lines: list[int] = []
-    for number, line in enumerate(text.splitlines(), 1):
-        body = line.strip()
-        if not body:
-            continue
-        commented = body.startswith("#")
-        fields = [f.strip() for f in body.lstrip("#").split(",")]
-        values = _numbers(fields)
-        if values is None and not rows and header is None:
-            header = fields  # the first line that is not numbers, before any data
-            continue
-        if commented:
-            continue
-        if values is None:
-            raise TaskError(f"{where}, line {number}: expected numbers, got {body!r}")
-        if rows and len(values) != len(rows[0]):
-            raise TaskError(
-                f"{where}, line {number}: {len(values)} values, but the first row has "
-                f"{len(rows[0])}"
-            )
-        rows.append(values)
-        lines.append(number)
+    reader = csv.reader(io.StringIO(text, newline=""), skipinitialspace=True)
+    try:
+        for cells in reader:
+            number = reader.line_num
+            if not any(c.strip() for c in cells):
+                continue
+            commented = cells[0].lstrip().startswith("#")
+            if commented:
+                cells = [cells[0].lstrip()[1:].lstrip(), *cells[1:]]
+            values = _numbers(cells)
+            if values is None and not rows and header is None:
+                header = [csv_name(c) for c in cells]  # before any data: the column names
+                continue
+            if commented:
+                continue
+            if values is None:
+                raise TaskError(f"{where}, line {number}: expected numbers, got {_shown(cells)}")
+            if rows and len(values) != len(rows[0]):
+                raise TaskError(
+                    f"{where}, line {number}: {len(values)} values, but the first row has "
+                    f"{len(rows[0])}"
+                )
+            rows.append(values)
+            lines.append(number)
+    except csv.Error as exc:
+        raise TaskError(f"{where}, line {reader.line_num}: not CSV ({exc})") from None
     if header is not None and rows and len(header) != len(rows[0]):
         raise TaskError(
             f"{where}: the header names {len(header)} columns, the rows have {len(rows[0])}"
         )
     return header, rows, lines
+
+
+def _shown(cells: list[str]) -> str:
+    """A bad line as a message shows it: at most 60 characters."""
+    text = ",".join(cells)
+    return repr(text if len(text) <= 60 else text[:57] + "...")
 
 
 def _numbers(fields: list[str]) -> list[float] | None:
@@ -124,36 +153,69 @@ def _numbers(fields: list[str]) -> list[float] | None:
         return None
 
 
+def _time_column(header: list[str] | None) -> tuple[int, list[str]]:
+    """The column of the times: the first named t or time, else column 0 (and a note)."""
+    if header is None:
+        return 0, ["no header: column 0 is the time, the next ones the planned joints in order"]
+    named = [k for k, n in enumerate(header) if n.strip().lower() in _TIME_NAMES]
+    if named:
+        return named[0], []
+    return 0, [f"no column named t or time: column 0 ({header[0]!r}) is taken as the time"]
+
+
+def _match(name: str, header: list[str], skip: int) -> int | None:
+    """The column named `name`: exactly, else the one equal to it without outer spaces."""
+    exact = [k for k, n in enumerate(header) if n == name and k != skip]
+    if exact:
+        return exact[0]
+    loose = [k for k, n in enumerate(header) if n.strip() == name.strip() and k != skip]
+    return loose[0] if len(loose) == 1 else None
+
+
 def _columns(
-    values: np.ndarray, header: list[str] | None, joints: Sequence[str] | None, where: str
+    table: np.ndarray,
+    header: list[str] | None,
+    time_col: int,
+    joints: Sequence[str] | None,
+    where: str,
 ) -> tuple[np.ndarray, tuple[str, ...] | None]:
     """The joint columns (M, D) and their names: by name with a header, else in order."""
     if header is None:
+        values = np.delete(table, time_col, axis=1)
         if joints is not None and values.shape[1] != len(joints):
             raise TaskError(
                 f"{where} has {values.shape[1]} joint columns but the task plans {len(joints)} "
                 f"({', '.join(joints)}); give one column per joint, or a header naming them"
             )
         return values, None
-    names = header[1:]
     if joints is None:
-        keep = [k for k, n in enumerate(names) if not n.endswith(_DERIVATIVES)]
-        keep = keep or list(range(len(names)))
-        return values[:, keep], tuple(names[k] for k in keep)
-    missing = [j for j in joints if j not in names]
+        keep = [
+            k
+            for k, n in enumerate(header)
+            if k != time_col and n.strip() and not n.endswith(_DERIVATIVES)
+        ]
+        keep = keep or [k for k in range(len(header)) if k != time_col]
+        return table[:, keep], tuple(header[k] for k in keep)
+    found = {j: _match(j, header, time_col) for j in joints}
+    missing = [j for j, k in found.items() if k is None]
     if missing:
+        names = [n for k, n in enumerate(header) if k != time_col]
         raise TaskError(
             f"{where} has no column for joint{'s' * (len(missing) > 1)} {', '.join(missing)}: "
             f"its header names {', '.join(names)}; name a column after each planned joint"
         )
-    return values[:, [names.index(j) for j in joints]], tuple(joints)
+    return table[:, [found[j] for j in joints]], tuple(joints)
 
 
 def _check_values(t: np.ndarray, q: np.ndarray, lines: list[int], where: str) -> None:
-    """TaskError at the first non-finite value or non-increasing time, naming its line."""
+    """TaskError at the first non-finite or out-of-range value or non-increasing time, naming
+    its line."""
     bad = np.flatnonzero(~(np.isfinite(t) & np.isfinite(q).all(axis=1)))
     if bad.size:
         raise TaskError(f"{where}, line {lines[bad[0]]}: values must be finite (no NaN or inf)")
+    bad = np.flatnonzero((np.abs(t) > MAX_TIME) | (np.abs(q) > MAX_VALUE).any(axis=1))
+    if bad.size:
+        raise TaskError(f"{where}, line {lines[bad[0]]}: {_too_large}")
     back = np.flatnonzero(np.diff(t) <= 0)
     if back.size:
         k = int(back[0]) + 1
@@ -186,6 +248,11 @@ def fit_times(
             )
         factor = duration / span
         t = t * factor
+        if not (math.isfinite(factor) and (np.diff(t) > 0).all()):
+            raise TaskError(
+                f"the demonstration lasts {span:.3g} s, too short to be time-scaled to the "
+                f"task's {duration:.6g} s (its times would not stay apart): give its times in s"
+            )
         notes.append(
             f"demonstration of {span:.6g} s time-scaled by {factor:.4g} to the task's "
             f"{duration:.6g} s"
@@ -217,6 +284,8 @@ def on_grid(
         raise TaskError("a demonstration needs 2 or more samples")
     if not (np.isfinite(t).all() and np.isfinite(q).all()):
         raise TaskError("demonstration contains NaN or inf")
+    if (np.abs(t) > MAX_TIME).any() or (np.abs(q) > MAX_VALUE).any():
+        raise TaskError(f"demonstration: {_too_large}")
     if np.any(np.diff(t) <= 0):
         raise TaskError("demonstration times must be strictly increasing")
     grid = np.asarray(grid, dtype=float)

@@ -27,3 +27,7 @@ class ResultError(AltsPinError):
 
 class PlanError(AltsPinError):
     """A plan that failed: learning diverged; the message says which option to change."""
+
+
+class ExportError(AltsPinError):
+    """An export that cannot be made: a thinning or stamp out of range, non-finite values."""

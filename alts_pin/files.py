@@ -115,7 +115,7 @@ def read_bounded(
     try:
         fd = os.open(name, os.O_RDONLY | os.O_NONBLOCK | getattr(os, "O_CLOEXEC", 0))
     except FileNotFoundError:
-        raise error(f"{what} {name!r} not found") from None
+        raise error(f"{what} not found: {name}") from None
     except IsADirectoryError:
         raise error(f"{what} {name!r} is a folder, not a file") from None
     except OSError as exc:

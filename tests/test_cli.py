@@ -274,7 +274,7 @@ def test_plan_ilwr_exact_is_its_optimum(tmp_path, capfd):
         (["--profile", "ours"], r"invalid choice"),
         (["--set", "profile=ours"], r"unknown profile 'ours'; known: default, paper"),
         (["--set", "learner=cma"], r"learner must be one of pibb, pi2"),
-        (["--demo", "/nonexistent.csv"], r"demonstration file .* not found"),
+        (["--demo", "/nonexistent.csv"], r"demonstration file not found: "),
     ],
 )
 def test_bad_planner_options_get_one_line(extra, pattern, capfd):

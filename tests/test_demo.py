@@ -136,7 +136,7 @@ def test_bad_times_and_values_are_refused(tmp_path, rows, message):
 
 
 def test_malformed_files(tmp_path):
-    with pytest.raises(TaskError, match=r"demonstration file .* not found"):
+    with pytest.raises(TaskError, match=r"demonstration file not found: "):
         read_csv(tmp_path / "none.csv")
     p = tmp_path / "ragged.csv"
     p.write_text("t,q1\n0,1\n1,2,3\n")

@@ -9,14 +9,15 @@ One module per sub-command: `robots`, `plan`, `show`, `reproduce`; `common` hold
 from __future__ import annotations
 
 import contextlib
-import os
 import re
+import signal
 import sys
 import warnings
 from collections.abc import Sequence
 
 from ..errors import AltsPinError
 from .base import PROG, Parser, UsageError
+from .terminal import Stream, printable
 
 __all__ = ["main"]
 
@@ -58,40 +59,9 @@ def _join_negative_values(argv: list[str]) -> list[str]:
 
 
 def _error(message: str, code: int) -> int:
-    first = " ".join(str(message).split())  # one line, whatever the message held
+    first = " ".join(printable(str(message)).split())  # one line, whatever the message held
     print(f"{PROG}: error: {first}", file=sys.stderr)
     return code
-
-
-class _TolerantStdout:
-    """stdout that a reader may close (`alts-pin plan … | head -1`): the command goes on and
-    writes its files; what it would still print is dropped."""
-
-    def __init__(self, stream) -> None:
-        self._stream, self._broken = stream, False
-
-    def write(self, text: str) -> int:
-        if not self._broken:
-            try:
-                return self._stream.write(text)
-            except BrokenPipeError:
-                self._close()
-        return len(text)
-
-    def flush(self) -> None:
-        if not self._broken:
-            try:
-                self._stream.flush()
-            except BrokenPipeError:
-                self._close()
-
-    def _close(self) -> None:
-        self._broken = True
-        with contextlib.suppress(OSError, ValueError):  # and no complaint when Python exits
-            os.dup2(os.open(os.devnull, os.O_WRONLY), self._stream.fileno())
-
-    def __getattr__(self, name: str) -> object:
-        return getattr(self._stream, name)
 
 
 @contextlib.contextmanager
@@ -106,12 +76,34 @@ def main(argv: Sequence[str] | None = None) -> int:
     """Run the command line; return the exit code (0 ok, 1 bad input, 2 bad usage, 3 a plan
     that is not safe to run with --strict, 130 interrupted)."""
     args_list = list(sys.argv[1:] if argv is None else argv)
-    stdout, sys.stdout = sys.stdout, _TolerantStdout(sys.stdout)
+    streams = sys.stdout, sys.stderr
+    sys.stdout, sys.stderr = Stream(streams[0]), Stream(streams[1], keep_cr=True)
+    with _file_size_limit_as_error():
+        try:
+            code = _run(args_list)
+            sys.stdout.flush()
+            failed = sys.stdout.error
+            if failed is not None:  # the files are written; what was lost is said
+                code = code or _error(f"stdout: {failed.strerror or failed}", 1)
+            return code
+        finally:
+            sys.stdout.flush()
+            sys.stdout, sys.stderr = streams
+
+
+@contextlib.contextmanager
+def _file_size_limit_as_error():
+    """A file size limit (ulimit -f) as an OSError (EFBIG) naming the file, not a SIGXFSZ that
+    kills the process and leaves a partial file."""
     try:
-        return _run(args_list)
+        previous = signal.signal(signal.SIGXFSZ, signal.SIG_IGN)
+    except (AttributeError, ValueError, OSError):  # no such signal, or not the main thread
+        yield
+        return
+    try:
+        yield
     finally:
-        sys.stdout.flush()
-        sys.stdout = stdout
+        signal.signal(signal.SIGXFSZ, previous)
 
 
 def _run(args_list: list[str]) -> int:
@@ -132,8 +124,11 @@ def _run(args_list: list[str]) -> int:
         return _error(str(exc), 2)
     except AltsPinError as exc:
         return _error(str(exc), 1)
-    except OSError as exc:
-        return _error(f"{exc.strerror or exc}: {exc.filename or ''}".rstrip(": "), 1)
+    except OSError as exc:  # the file first, as the shell's tools say it
+        where = f"{exc.filename}: " if exc.filename else ""
+        return _error(f"{where}{exc.strerror or exc}", 1)
+    except MemoryError:
+        return _error("out of memory: ask for less (fewer steps, joints, rollouts or meshes)", 1)
     except KeyboardInterrupt:
         return _error("interrupted", 130)
     except SystemExit as exc:  # --help / --version: argparse's normal exits

@@ -131,6 +131,14 @@ def _num(x: float) -> str:
     return f"{mant}e{int(exp)}" if e else text
 
 
+def check_view(robot: object, n_steps: int, dt: float) -> None:
+    """Before planning, what --html / --view will need: the robot's meshes load (a failure
+    names the mesh and the reason) and the animation stays within its bound."""
+    from ..viz.scene import check_scene
+
+    check_scene(robot, n_steps, dt)
+
+
 def view(result: Result, args: argparse.Namespace, robot: object) -> int:
     """Write --html and/or serve --view for a result; 0 when done (Ctrl-C ends --view)."""
     if not (args.html or args.view):

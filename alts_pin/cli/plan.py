@@ -19,11 +19,12 @@ from .base import PROG, UsageError
 from .common import (
     add_package_dir,
     add_view_options,
+    check_view,
     planner_options,
     print_result,
     view,
 )
-from .outputs import add_output_options, check_outputs, write_outputs
+from .outputs import add_output_options, check_outputs, text_to_stderr, write_outputs
 
 
 def add_parser(sub: argparse._SubParsersAction) -> None:
@@ -152,10 +153,17 @@ def _add_planner_options(pl: argparse.ArgumentParser) -> None:
 
 def run(args: argparse.Namespace) -> int:
     check_outputs(args)  # before any work: a bad path must not throw a plan away
+    with text_to_stderr(args) as data:  # an export on stdout (-): the text on stderr
+        return _run(args, data)
+
+
+def _run(args: argparse.Namespace, data: object) -> int:
     task = _resolve_task(args)
     _print_task(task)
     if args.task_only:
         return 0
+    if args.html or args.view:  # the meshes load (or fail, named) before the plan is made
+        check_view(task.robot, task.n_steps, task.dt)
     options = planner_options(args)
     demo = None
     if args.demo:
@@ -181,7 +189,7 @@ def run(args: argparse.Namespace) -> int:
     print_result(result)
     for text in result.warnings:
         print(f"{PROG}: warning: {text}", file=sys.stderr)
-    write_outputs(result, task, args)
+    write_outputs(result, task, args, data)
     code = view(result, args, task.robot)
     if args.strict and not result.ok:
         print(f"{PROG}: error: the plan is not safe to run as it is (--strict)", file=sys.stderr)
@@ -203,7 +211,8 @@ def _progress_bar(wanted: bool, delay: float = 1.0):
     def tick(u: int, total: int) -> None:
         nonlocal bar
         if bar is None:
-            bar = tqdm(total=total, desc="PI² updates", unit="upd", delay=delay, file=sys.stderr)
+            out = getattr(sys.stderr, "raw", sys.stderr)  # our own text: its \r are kept
+            bar = tqdm(total=total, desc="PI² updates", unit="upd", delay=delay, file=out)
         bar.update(u + 1 - bar.n)
 
     try:

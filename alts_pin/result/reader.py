@@ -2,12 +2,16 @@
 
 from __future__ import annotations
 
+import json
 import math
+import os
 from dataclasses import fields
 
 import numpy as np
 
 from ..errors import ResultError
+from ..files import read_bounded
+from ..tasks import MAX_JOINTS, MAX_STEPS
 from .parts import (
     BasisTrial,
     Cost,
@@ -21,6 +25,34 @@ from .parts import (
     ViaPoint,
 )
 from .record import Result
+
+#: The largest result file read (a 20,000-step plan of 50 joints writes ~170 MB).
+MAX_RESULT_BYTES = 256 * 2**20
+#: The most JSON values it may hold (that plan has ~6 million numbers): what bounds the memory
+#: of parsing it whatever its shape (~100 bytes per value at most, ~1 GB).
+MAX_RESULT_VALUES = 10_000_000
+
+
+def load_json(path: str | os.PathLike) -> object:
+    """The JSON of a result file, read within its bounds; ResultError naming the file."""
+    name = os.fspath(path)
+    data = read_bounded(path, MAX_RESULT_BYTES, "result file", ResultError)
+    # every value but the first of a list or an object follows a comma: this bounds them all
+    values = data.count(b",") + data.count(b"[") + data.count(b"{") + 1
+    if values > MAX_RESULT_VALUES:
+        raise ResultError(
+            f"{name} holds ~{values:,} JSON values; a result has at most {MAX_RESULT_VALUES:,}"
+        )
+    try:
+        return json.loads(data.decode("utf-8"))
+    except UnicodeDecodeError:
+        raise ResultError(f"{name} is not an alts-pin result (not UTF-8 JSON text)") from None
+    except json.JSONDecodeError as exc:
+        raise ResultError(f"{name} is not an alts-pin result (bad JSON: {exc})") from None
+    except RecursionError:
+        raise ResultError(f"{name} is not an alts-pin result (JSON nested too deep)") from None
+    except ValueError as exc:  # e.g. an integer of more digits than Python converts
+        raise ResultError(f"{name} is not an alts-pin result ({exc})") from None
 
 
 class Reader:
@@ -43,13 +75,19 @@ class Reader:
     def num(self, v: object, where: str) -> float:
         if isinstance(v, bool) or not isinstance(v, int | float):
             raise self.fail(where, f"must be a number, got {_kind(v)}")
-        if not math.isfinite(v):
-            raise self.fail(where, f"must be finite, got {v}")
-        return float(v)
+        try:
+            x = float(v)
+        except OverflowError:  # an integer beyond any float
+            x = math.inf
+        if not math.isfinite(x):
+            raise self.fail(where, f"must be finite, got {_short(v)}")
+        return x
 
     def int_(self, v: object, where: str) -> int:
         if isinstance(v, bool) or not isinstance(v, int):
             raise self.fail(where, f"must be a whole number, got {_kind(v)}")
+        if abs(v) >= 2**63:
+            raise self.fail(where, f"must be below 2^63, got {_short(v)}")
         return v
 
     def typed(self, v: object, kind: type, where: str, optional: bool = False) -> object:
@@ -64,7 +102,7 @@ class Reader:
     def array(self, v: object, where: str, shape: tuple[int | None, ...]) -> np.ndarray:
         try:
             arr = np.asarray(v, dtype=float)
-        except (TypeError, ValueError):
+        except (TypeError, ValueError, OverflowError):
             raise self.fail(where, "must be an array of numbers") from None
         ok = arr.ndim == len(shape) and all(
             n is None or n == m for n, m in zip(shape, arr.shape, strict=False)
@@ -172,7 +210,11 @@ class Reader:
         d = self.obj(d, "", required)
         names = self.items(d["joint_names"], "joint_names")
         n = len(names)
+        if n > MAX_JOINTS:
+            raise self.fail("joint_names", f"names {n} joints; a plan has at most {MAX_JOINTS}")
         t = self.array(d["t"], "t", (None,))
+        if len(t) > MAX_STEPS + 1:
+            raise self.fail("t", f"has {len(t)} times; a plan has at most {MAX_STEPS + 1}")
         traj = {k: self.array(d[k], k, (len(t), n)) for k in ("q", "qd", "qdd")}
         optional = {
             k: self.array(d[k], k, (len(t), n))
@@ -228,6 +270,11 @@ _REQUIRED = frozenset(
     "robot frame joint_names method seed config dt duration t q qd qdd start goal vias ee_path "
     "cost errors history basis".split()
 )
+
+
+def _short(v: object) -> str:
+    text = repr(v)
+    return text if len(text) <= 40 else f"{text[:37]}..."
 
 
 def _kind(v: object) -> str:

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import math
 import os
 from dataclasses import dataclass, field, fields
 from pathlib import Path
@@ -24,6 +25,28 @@ from .parts import (
 )
 
 _ARRAYS = ("t", "q", "qd", "qdd", "start", "goal", "ee_path", "demo", "q_initial")
+
+
+def check_path(path: object, what: str, error: type[Exception]) -> None:
+    """`error` unless `path` is a file name: a str or an os.PathLike, not empty (an int would
+    be read or written as an open file descriptor)."""
+    if isinstance(path, bool) or not isinstance(path, str | os.PathLike):
+        raise error(f"{what} must be a file name (str or pathlib.Path), got {type(path).__name__}")
+    if not os.fspath(path):
+        raise error(f"{what} must be a file name, got an empty string")
+
+
+def _non_finite(value: object, where: str = "") -> str | None:
+    """The JSON path of the first number that is NaN or inf in a plain JSON-ready value."""
+    if isinstance(value, float):
+        return None if math.isfinite(value) else (where or "the value")
+    if isinstance(value, dict):
+        items = ((f"{where}.{k}" if where else str(k), v) for k, v in value.items())
+    elif isinstance(value, list):
+        items = ((f"{where}[{k}]", v) for k, v in enumerate(value))
+    else:
+        return None
+    return next((w for k, v in items if (w := _non_finite(v, k))), None)
 
 
 @dataclass
@@ -89,9 +112,25 @@ class Result:
         ]
         return "<br>".join(lines)
 
+    def to_json_text(self) -> str:
+        """The result as JSON text. A result holding NaN or inf (a plan never does; an edited
+        one may) is refused with ResultError naming the field: JSON has no such numbers, and a
+        file that `from_json` would refuse is never written."""
+        d = self.to_dict()
+        try:
+            return json.dumps(d, indent=1, allow_nan=False)
+        except ValueError:  # the field is looked for only then: a walk of every number
+            where = _non_finite(d) or "a number"
+            raise ResultError(
+                f"cannot write the result as JSON: {where} is not a finite number"
+            ) from None
+
     def to_json(self, path: str | os.PathLike) -> Path:
-        """Write the result as JSON, whole or not at all (`files.write_atomic`)."""
-        return write_atomic(path, lambda fh: json.dump(self.to_dict(), fh, indent=1))
+        """Write the result as JSON, whole or not at all (`files.write_atomic`); `path` is a
+        file name (a str or a path), never an open file or a descriptor."""
+        check_path(path, "path", ResultError)
+        text = self.to_json_text()
+        return write_atomic(path, lambda fh: fh.write(text))
 
     @classmethod
     def from_dict(cls, d: object, source: str = "result") -> Result:
@@ -102,17 +141,10 @@ class Result:
 
     @classmethod
     def from_json(cls, path: str | os.PathLike) -> Result:
-        """Read and check a result written by `to_json`."""
-        name = str(path)
-        try:
-            with open(path, encoding="utf-8") as fh:
-                data = json.load(fh)
-        except FileNotFoundError:
-            raise ResultError(f"result file not found: {name}") from None
-        except IsADirectoryError:
-            raise ResultError(f"not a result file (a folder?): {name}") from None
-        except UnicodeDecodeError:
-            raise ResultError(f"{name} is not an alts-pin result (not JSON text)") from None
-        except json.JSONDecodeError as exc:
-            raise ResultError(f"{name} is not an alts-pin result (bad JSON: {exc})") from None
-        return cls.from_dict(data, source=name)
+        """Read and check a result written by `to_json`: a regular file of at most
+        MAX_RESULT_BYTES and MAX_RESULT_VALUES JSON values (checked before it is parsed)."""
+        from .reader import load_json  # the reader builds Results: imported when used
+
+        check_path(path, "path", ResultError)
+        name = os.fspath(path)
+        return cls.from_dict(load_json(path), source=name)

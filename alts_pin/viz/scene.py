@@ -40,6 +40,8 @@ PATH_NODE = "ee_path"
 _COLORS = {"start": 0x2CA02C, "goal": 0x1F77B4, "landmark": 0xD62728, "via": 0xFF7F0E}
 _PATH_COLOR = 0xC800C8
 _MAX_FPS = 30.0  # frames of the animation per second at most (the grid has 100 at dt = 0.01)
+#: The most key frames × visual geometries an animation holds (~100 bytes each in the page).
+MAX_KEYFRAMES = 2_000_000
 
 
 class _Recorder:
@@ -196,6 +198,7 @@ def animate(
         root[PATH_NODE].delete()
 
     t = np.asarray(result.t, dtype=float)
+    _check_keyframes(t, visual_model(robot), max_fps)
     Q = robot.full_configurations(result.joint_names, result.q, q_fixed)
     # Visual geometry only: collision meshes would double the page for a hidden layer.
     viz = MeshcatVisualizer(robot.model, None, visual_model(robot))
@@ -260,6 +263,23 @@ def _check_result(result: Result) -> None:
         problems.append("t is not increasing")
     if problems:
         raise AltsPinError(f"cannot animate this result: {problems[0]}")
+
+
+def check_scene(robot: Robot, n_steps: int, dt: float, max_fps: float = _MAX_FPS) -> None:
+    """Before a plan is made: the robot's meshes load (RobotError naming the mesh) and its
+    animation on a grid of `n_steps` steps of `dt` s stays within MAX_KEYFRAMES."""
+    _check_keyframes(np.arange(n_steps + 1) * dt, visual_model(robot), max_fps)
+
+
+def _check_keyframes(t: np.ndarray, geom: pin.GeometryModel, max_fps: float) -> None:
+    frames = len(_frame_indices(t, max_fps)[0])
+    count = frames * len(geom.geometryObjects)
+    if count > MAX_KEYFRAMES:
+        raise AltsPinError(
+            f"the animation would hold {frames:,} frames × {len(geom.geometryObjects):,} "
+            f"meshes = {count:,} key frames; at most {MAX_KEYFRAMES:,}: use a larger dt or "
+            "fewer frames per second (max_fps)"
+        )
 
 
 def _frame_indices(t: np.ndarray, max_fps: float) -> tuple[np.ndarray, float]:
