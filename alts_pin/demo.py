@@ -275,6 +275,8 @@ def on_grid(
     note saying so is appended to `notes`, or logged as a warning when `notes` is None.
     """
     t, q = np.asarray(t, float), np.asarray(q, float)
+    if t.ndim != 1:
+        raise TaskError(f"demonstration times must be a list (M,), got shape {t.shape}")
     if q.ndim != 2 or q.shape[1] != n_joints or len(t) != len(q):
         raise TaskError(
             f"demonstration must have one time column and {n_joints} joint columns "

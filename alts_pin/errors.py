@@ -31,3 +31,11 @@ class PlanError(AltsPinError):
 
 class ExportError(AltsPinError):
     """An export that cannot be made: a thinning or stamp out of range, non-finite values."""
+
+
+class OutputError(AltsPinError, OSError):
+    """An output file that cannot be written (full disk, no folder, no permission, a file size
+    limit): an OSError too, with `errno`, `strerror` and the file the caller named."""
+
+    def __str__(self) -> str:
+        return f"cannot write {self.filename}: {self.strerror}"

@@ -22,7 +22,7 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import IO
 
-from .errors import AltsPinError
+from .errors import AltsPinError, OutputError
 
 __all__ = ["file_kind", "read_bounded", "sha256_of", "write_atomic", "write_bytes", "write_text"]
 
@@ -40,13 +40,13 @@ def write_atomic(
     path: str | os.PathLike, write: Callable[[IO], None], binary: bool = False
 ) -> Path:
     """Call `write(fh)` on a file (text, or bytes with `binary`) that becomes `path` only once
-    it is complete. An OSError names `path`."""
+    it is complete. An OS error is an OutputError (an OSError too) naming `path`."""
     try:
         return _write_atomic(Path(path), write, binary)
-    except OSError as exc:
-        if exc.filename == str(path):
-            raise
-        raise OSError(exc.errno, exc.strerror or str(exc), str(path)) from None
+    except OutputError:
+        raise
+    except OSError as exc:  # the caller's file, never the temporary one
+        raise OutputError(exc.errno, exc.strerror or str(exc), os.fspath(path)) from None
 
 
 def _write_atomic(path: Path, write: Callable[[IO], None], binary: bool) -> Path:

@@ -23,6 +23,9 @@ __all__ = ["reach", "solve"]
 
 _TWO_PI = 2.0 * math.pi
 
+#: The farthest a Cartesian target may lie (m): IK squares its errors, 1e308 would overflow.
+MAX_COORDINATE = 1e6
+
 
 def solve(
     robot: Robot,
@@ -38,7 +41,10 @@ def solve(
 ) -> np.ndarray:
     """`Robot.ik` (see there): a configuration (nq,) putting the frame at `target`."""
     is_pose = isinstance(target, pin.SE3)
-    goal = target.copy() if is_pose else _check_point(target, f"{robot.name} IK target")
+    where = f"{robot.name} IK target"
+    if is_pose:
+        _check_point(target.translation, where)
+    goal = target.copy() if is_pose else _check_point(target, where)
     names = robot.free_joints if joints is None else tuple(joints)
     robot.check_plannable(names)
     active = robot.joint_indices(names)
@@ -246,4 +252,8 @@ def _check_point(p: object, what: str) -> np.ndarray:
         )
     if not np.isfinite(arr).all():
         raise TaskError(f"{what}: coordinates must be finite, got {arr.tolist()}")
+    if (np.abs(arr) > MAX_COORDINATE).any():
+        raise TaskError(
+            f"{what}: {arr.tolist()} lies beyond ±{MAX_COORDINATE:g} m, where no arm reaches"
+        )
     return arr.copy()

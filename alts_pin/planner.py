@@ -10,7 +10,7 @@ from typing import Literal
 import numpy as np
 from threadpoolctl import threadpool_limits
 
-from . import checks
+from . import arguments, checks
 from . import demo as demo_mod
 from .core import cost as cost_mod
 from .core import exact
@@ -117,6 +117,9 @@ def plan(
     called before each PI² update u of U (the CLI's progress bar). `profile` names a set of
     options (`core.config.PROFILES`: "paper" is the paper's protocol) that `options` override.
     """
+    arguments.plan_arguments(
+        task, method, seed, demo, acceleration_limit, via_tolerance, progress, profile, options
+    )
     if method not in METHODS:
         raise ConfigError(f"unknown method {method!r}; known: {', '.join(METHODS)}")
     seed = _seed(seed)

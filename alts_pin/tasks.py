@@ -16,6 +16,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from . import arguments
 from .errors import IKError, TaskError
 from .robot import Robot
 from .urdf import load_robot
@@ -379,6 +380,9 @@ def make_task(
     seeds the first IK and is tried for every later one; `rng` (default seeded 0) drives the
     IK restarts.
     """
+    arguments.task_arguments(
+        robot, start, goal, vias, joints, duration, dt, rng, cartesian, q_fixed, seed
+    )
     if isinstance(robot, str):
         robot = load_robot(robot)
     if isinstance(joints, str):

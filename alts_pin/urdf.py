@@ -16,7 +16,7 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 
-from . import urdfdoc
+from . import arguments, urdfdoc
 from .chains import default_frame, frame_id_of, planned_joints
 from .errors import RobotError
 from .robot import CONTINUOUS, Mimic, Robot, c_stderr_captured, urdfdom_reason
@@ -44,7 +44,9 @@ def load_robot(
     `package_dirs`, then the file's folder and its parents. Only a built-in name makes a
     built-in robot (`Robot.builtin`), whatever a file's `<robot name>`.
     """
-    extra = tuple(str(Path(d)) for d in (package_dirs or ()))
+    arguments.path(name_or_path, "name_or_path", RobotError)
+    arguments.text(frame, "frame", RobotError)
+    extra = tuple(str(Path(d)) for d in arguments.paths(package_dirs, "package_dirs", RobotError))
     key = str(name_or_path).lower() if isinstance(name_or_path, str) else None
     if key in KNOWN_ROBOTS:
         frame = frame or KNOWN_ROBOTS[key]

@@ -5,6 +5,7 @@ import stat
 
 import pytest
 
+from alts_pin.errors import OutputError
 from alts_pin.files import write_atomic, write_text
 
 
@@ -46,7 +47,7 @@ def test_an_error_while_writing_leaves_the_old_file_and_no_temporary(tmp_path):
 def test_devices_are_written_directly_and_folders_refused(tmp_path):
     write_text(os.devnull, "nothing")  # a device: no rename onto /dev/null
     assert stat.S_ISCHR(os.stat(os.devnull).st_mode)
-    with pytest.raises(OSError):
-        write_text("/dev/full", "x" * 100_000)  # ENOSPC reaches the caller
-    with pytest.raises(IsADirectoryError):
+    with pytest.raises(OutputError, match="cannot write /dev/full: No space left on device"):
+        write_text("/dev/full", "x" * 100_000)  # ENOSPC reaches the caller, an OSError too
+    with pytest.raises(OSError, match="is a directory"):
         write_text(tmp_path, "x")

@@ -14,6 +14,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
+from ..arguments import paper_task_arguments
 from ..errors import AltsPinError, TaskError
 from ..robot import Robot
 from ..tasks import Task, make_task
@@ -66,6 +67,7 @@ def paper_task(
     planar10): the two preset points, at 1.15 s and 1.60 s or at the two times given in `via`.
     See docs/robots.md for the presets and how the Cartesian ones are read.
     """
+    paper_task_arguments(robot, via, two_via, rng, duration, dt)
     if isinstance(robot, str):
         robot = load_robot(robot)
     if robot.builtin not in PAPER_ROBOTS:  # by the built-in name, never a file's <robot name>

@@ -10,6 +10,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .. import arguments
 from ..errors import ResultError
 from ..files import write_atomic
 from .parts import (
@@ -25,15 +26,6 @@ from .parts import (
 )
 
 _ARRAYS = ("t", "q", "qd", "qdd", "start", "goal", "ee_path", "demo", "q_initial")
-
-
-def check_path(path: object, what: str, error: type[Exception]) -> None:
-    """`error` unless `path` is a file name: a str or an os.PathLike, not empty (an int would
-    be read or written as an open file descriptor)."""
-    if isinstance(path, bool) or not isinstance(path, str | os.PathLike):
-        raise error(f"{what} must be a file name (str or pathlib.Path), got {type(path).__name__}")
-    if not os.fspath(path):
-        raise error(f"{what} must be a file name, got an empty string")
 
 
 def _non_finite(value: object, where: str = "") -> str | None:
@@ -128,7 +120,7 @@ class Result:
     def to_json(self, path: str | os.PathLike) -> Path:
         """Write the result as JSON, whole or not at all (`files.write_atomic`); `path` is a
         file name (a str or a path), never an open file or a descriptor."""
-        check_path(path, "path", ResultError)
+        arguments.path(path, "path", ResultError)
         text = self.to_json_text()
         return write_atomic(path, lambda fh: fh.write(text))
 
@@ -145,6 +137,6 @@ class Result:
         MAX_RESULT_BYTES and MAX_RESULT_VALUES JSON values (checked before it is parsed)."""
         from .reader import load_json  # the reader builds Results: imported when used
 
-        check_path(path, "path", ResultError)
+        arguments.path(path, "path", ResultError)
         name = os.fspath(path)
         return cls.from_dict(load_json(path), source=name)

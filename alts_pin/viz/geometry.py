@@ -13,6 +13,7 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 
+from .. import arguments
 from ..errors import RobotError
 from ..result import Result
 from ..robot import Robot
@@ -21,6 +22,9 @@ from ..urdf import KNOWN_ROBOTS, load_robot
 
 def robot_of(result: Result, package_dirs: Sequence[str | os.PathLike[str]] | None = None) -> Robot:
     """Load the robot a result was planned on: its URDF file if present, else its known name."""
+    if not isinstance(result, Result):
+        raise RobotError(f"result must be a Result, got {type(result).__name__}")
+    package_dirs = arguments.paths(package_dirs, "package_dirs", RobotError)
     if result.urdf and Path(result.urdf).is_file():
         return load_robot(Path(result.urdf), frame=result.frame, package_dirs=package_dirs)
     if result.robot in KNOWN_ROBOTS:

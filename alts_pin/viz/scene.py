@@ -24,6 +24,8 @@ from meshcat.animation import Animation
 from meshcat.servers.tree import SceneTree, find_node, walk
 from pinocchio.visualize import MeshcatVisualizer
 
+from .. import arguments
+from ..arguments import hide_arguments, time_argument, view_arguments
 from ..errors import AltsPinError, RobotError
 from ..files import write_text
 from ..result import Result
@@ -130,13 +132,13 @@ class Scene:
         scene (robot, markers, path, grid, axes). Both can also be given in the page's URL
         fragment, e.g. `file.html#t=2.5&hide=grid`.
         """
-        return page.render(self, time, tuple(hide))
+        return page.render(self, time_argument(time), hide_arguments(hide))
 
     def write_html(
         self, path: str | os.PathLike[str], time: float | None = None, hide: Sequence[str] = ()
     ) -> Path:
         """Write `static_html()` to `path` (folders created); return the path."""
-        path = Path(path)
+        path = Path(arguments.path(path, "path", AltsPinError))
         path.parent.mkdir(parents=True, exist_ok=True)
         write_text(path, self.static_html(time, hide))  # whole or not at all
         return path
@@ -181,6 +183,7 @@ def animate(
     subsampled to at most `max_fps` per second; `loop` repeats the animation. Joints not
     planned stay at `q_fixed` (nq,) if given, else at `robot.default_q_fixed()`.
     """
+    view_arguments(result, robot, viewer, max_fps, loop)
     _check_result(result)
     robot = robot_of(result) if robot is None else robot
     if not set(result.joint_names) <= set(robot.joint_names):
