@@ -24,7 +24,15 @@ from typing import IO
 
 from .errors import AltsPinError, OutputError
 
-__all__ = ["file_kind", "read_bounded", "sha256_of", "write_atomic", "write_bytes", "write_text"]
+__all__ = [
+    "file_kind",
+    "file_sha256",
+    "read_bounded",
+    "sha256_of",
+    "write_atomic",
+    "write_bytes",
+    "write_text",
+]
 
 #: Bytes a hashed file (`sha256_of`) may have: a URDF or a mesh, never a device's stream.
 MAX_HASHED_BYTES = 256 * 2**20
@@ -136,12 +144,17 @@ def read_bounded(
     return data
 
 
+def file_sha256(path: str | os.PathLike, what: str = "file") -> str:
+    """SHA-256 of a regular file of at most MAX_HASHED_BYTES; AltsPinError saying why not."""
+    return hashlib.sha256(read_bounded(path, MAX_HASHED_BYTES, what)).hexdigest()
+
+
 def sha256_of(path: str | os.PathLike | None, text: str | None = None) -> str | None:
     """SHA-256 of a regular file's bytes (or of `text` when there is no file); None if it is
     gone, not a regular file or larger than MAX_HASHED_BYTES."""
     if path is not None:
         try:
-            return hashlib.sha256(read_bounded(path, MAX_HASHED_BYTES)).hexdigest()
+            return file_sha256(path)
         except AltsPinError:
             return None
     return hashlib.sha256(text.encode()).hexdigest() if text is not None else None

@@ -79,8 +79,11 @@ def check_outputs(args: argparse.Namespace) -> None:
             raise AltsPinError(f"--{name} {value}: is a folder; give a file name inside it")
         try:
             key = path.resolve()
-        except OSError as exc:  # a relative path in a working folder that was deleted
-            raise AltsPinError(f"--{name} {value}: {exc.strerror or exc}") from None
+        except OSError:  # a relative path in a working folder that was deleted
+            raise AltsPinError(
+                f"--{name} {value}: the working folder is gone, so a relative path means "
+                "nothing; give an absolute one"
+            ) from None
         if key in seen:
             raise UsageError(f"--{seen[key]} and --{name} name the same file {value}: give two")
         seen[key] = name

@@ -113,7 +113,8 @@ def run(args: argparse.Namespace) -> int:
         make_grid(args.robot, args.task, times, args.seeds, methods, counts, options, args.quick, p)
         for p in profiles
     ]
-    out = Path(args.out or f"out/reproduce/{args.robot}-{args.task}")
+    out = _output_folder(args.out or f"out/reproduce/{args.robot}-{args.task}")
+    _quiet_resource_tracker()
     previous = signal.signal(signal.SIGTERM, _as_interrupt)  # SIGTERM ends like Ctrl-C
     try:
         _, summaries, figs = reproduce(
@@ -136,6 +137,32 @@ def run(args: argparse.Namespace) -> int:
     for path in (*tables, *figs):
         print(f"wrote {path}")
     return 0
+
+
+def _output_folder(value: str) -> Path:
+    """The output folder, absolute. Where the working folder was deleted, the process moves
+    into the output folder: joblib's workers start in the parent's working folder."""
+    out = Path(value)
+    try:
+        os.getcwd()
+    except FileNotFoundError:
+        if not out.is_absolute():
+            raise UsageError(
+                f"--out {value}: the working folder is gone, so a relative path means nothing; "
+                "give an absolute one"
+            ) from None
+        out.mkdir(parents=True, exist_ok=True)
+        os.chdir(out)
+    return out
+
+
+def _quiet_resource_tracker() -> None:
+    """loky's resource tracker (a process of its own) cleans up after a SIGKILLed sweep and
+    says so in four lines of UserWarning; what it cleans is joblib's own, so it says nothing."""
+    quiet = "ignore:resource_tracker:UserWarning"
+    current = os.environ.get("PYTHONWARNINGS", "")
+    if quiet not in current:
+        os.environ["PYTHONWARNINGS"] = f"{current},{quiet}" if current else quiet
 
 
 def _as_interrupt(signum: int, frame: object) -> None:

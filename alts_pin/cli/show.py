@@ -6,7 +6,8 @@ import argparse
 import sys
 from pathlib import Path
 
-from ..files import sha256_of
+from ..errors import AltsPinError
+from ..files import file_sha256
 from ..result import Result
 from .base import PROG
 from .common import add_package_dir, add_view_options, print_result, view
@@ -42,9 +43,12 @@ def _say_if_the_urdf_changed(result: Result) -> None:
     if result.urdf is None or result.urdf_sha256 is None:
         return
     path = Path(result.urdf)
-    now = sha256_of(path)
+    try:  # bounded, and a regular file only: the result's field names any file
+        now = file_sha256(path, "URDF file")
+    except AltsPinError as exc:
+        now, why = None, str(exc)
     if now != result.urdf_sha256:
-        what = "has changed" if now else "is gone"
+        what = "has changed" if now else f"cannot be read ({why})"
         print(
             f"{PROG}: warning: the robot's URDF {path} {what} since this plan was made: the "
             "replay shows the plan on the robot as it is now",

@@ -68,10 +68,42 @@ def _damage(rec: object) -> str | None:
         )
         if not ok:
             return f"no valid {name!r}"
-    total = rec["cost"].get("total")
-    if isinstance(total, bool) or not isinstance(total, int | float) or not math.isfinite(total):
-        return "no valid 'cost.total'"
+    if not _plausible(rec["cost"].get("total")):
+        return f"no valid 'cost.total' (a number within ±{MAX_VALUE:g})"
+    numbers = {
+        "trajectory_cost": rec.get("trajectory_cost"),
+        "via_error_rad": rec["via_error_rad"],
+    }
+    terms = rec["cost"].get("terms")
+    if not isinstance(terms, dict):
+        return "no valid 'cost.terms'"
+    numbers.update({f"cost.terms.{k}": v for k, v in terms.items()})
+    optimality = rec.get("optimality")
+    if optimality is not None:
+        if not isinstance(optimality, dict):
+            return "no valid 'optimality'"
+        numbers.update({f"optimality.{k}": v for k, v in optimality.items()})
+    for name, value in numbers.items():
+        if not _plausible(value):
+            return f"no valid {name!r} (a number within ±{MAX_VALUE:g})"
+    seed = rec["settings"].get("seed")
+    if isinstance(seed, bool) or not isinstance(seed, int):
+        return "no valid 'settings.seed'"
     return None
+
+
+#: What a number the tables read may reach (eq. (31)'s costs are ~1e6): a mean or a standard
+#: deviation over 10,000 seeds of such numbers stays finite, so no table shows ±inf.
+MAX_VALUE = 1e100
+
+
+def _plausible(value: object) -> bool:
+    return (
+        isinstance(value, int | float)
+        and not isinstance(value, bool)
+        and math.isfinite(value)
+        and abs(value) <= MAX_VALUE
+    )
 
 
 def repair(path: Path) -> None:

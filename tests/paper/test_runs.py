@@ -10,7 +10,11 @@ from alts_pin.paper.runs import RUNS_FILE, load_runs, repair
 
 def _record(key: str, x: float) -> dict:
     cost = {"total": x, "terms": {}, "initial": x}
-    return {"key": key, "settings": {}, "cost": cost, "via_error_rad": 0.0, "curve": {}}
+    settings = {"seed": 0}
+    return {
+        "key": key, "settings": settings, "cost": cost, "trajectory_cost": x,
+        "via_error_rad": 0.0, "curve": {},
+    }  # fmt: skip
 
 
 def test_a_torn_line_is_skipped_and_cut_and_kept_aside(tmp_path):
