@@ -23,6 +23,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
+from . import arguments
 from .errors import TaskError
 from .export import csv_name
 from .files import read_bounded
@@ -82,9 +83,18 @@ def read_csv(
     `duration` (the task's, s) the times are also scaled to it, or with `exact_time` a
     demonstration of another duration is refused; `Demonstration.note` says what was done.
     """
-    if not isinstance(path, str | os.PathLike):
-        raise TaskError(f"a demonstration file is a path, got {type(path).__name__}")
-    where = f"demonstration {os.fspath(path)!r}"
+    name = arguments.path(path, "path", TaskError)
+    if joints is not None and (
+        isinstance(joints, str)
+        or not isinstance(joints, Sequence)
+        or not all(isinstance(j, str) for j in joints)
+    ):
+        raise TaskError(f"joints must be a list of joint names, got {joints!r:.60}")
+    if duration is not None and (
+        isinstance(duration, bool) or not isinstance(duration, int | float)
+    ):
+        raise TaskError(f"duration must be a number of seconds or None, got {duration!r:.40}")
+    where = f"demonstration {name!r}"
     data = read_bounded(path, MAX_DEMO_BYTES, "demonstration file", TaskError)
     try:
         text = data.decode("utf-8-sig")

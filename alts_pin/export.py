@@ -27,6 +27,7 @@ from pathlib import Path
 
 import numpy as np
 
+from . import arguments
 from .errors import ExportError
 from .files import write_text
 from .result import Result
@@ -45,7 +46,9 @@ __all__ = [
 #: What makes a spreadsheet read a cell as a formula (OWASP's list), and the quote itself, so
 #: that a name that starts with a quote reads back too.
 _FORMULA_START = ("=", "+", "-", "@", "\t", "\r", "'")
-_YAML_BREAKS = {c: f"\\u{c:04x}" for c in (*range(0x80, 0xA0), 0x2028, 0x2029, 0xFEFF)}
+_YAML_BREAKS = {
+    c: f"\\u{c:04x}" for c in (0x7F, *range(0x80, 0xA0), 0x2028, 0x2029, 0xFEFF, 0xFFFE, 0xFFFF)
+}
 
 
 def csv_cell(name: str) -> str:
@@ -63,7 +66,13 @@ def _needs_quotes(cell: str) -> bool:
 
 
 def _checked(result: Result) -> tuple[np.ndarray, ...]:
-    """t, q, q̇, q̈ as float arrays of one length, all finite; ExportError names the array."""
+    """t, q, q̇, q̈ as float arrays of one length, all finite; ExportError names the array (or
+    says that `result` is no Result, or that a joint name is no UTF-8 text)."""
+    if not isinstance(result, Result):
+        raise ExportError(f"result must be a Result (alts_pin.plan), got {type(result).__name__}")
+    for name in result.joint_names:
+        if not isinstance(name, str) or not _encodable(name):
+            raise ExportError(f"cannot export: joint name {name!r:.40} is no UTF-8 text")
     arrays = tuple(np.asarray(getattr(result, k), dtype=float) for k in ("t", "q", "qd", "qdd"))
     n = len(result.joint_names)
     for name, arr in zip(("t", "q", "qd", "qdd"), arrays, strict=True):
@@ -73,6 +82,14 @@ def _checked(result: Result) -> tuple[np.ndarray, ...]:
         if not np.isfinite(arr).all():
             raise ExportError(f"cannot export: {name} holds non-finite values (NaN or inf)")
     return arrays
+
+
+def _encodable(text: str) -> bool:
+    try:
+        text.encode("utf-8")
+    except UnicodeEncodeError:  # a lone surrogate
+        return False
+    return True
 
 
 def csv_text(result: Result) -> str:
@@ -91,7 +108,7 @@ def csv_text(result: Result) -> str:
 
 def write_csv(result: Result, path: str | os.PathLike) -> Path:
     """t, q, q̇, q̈ per joint on the grid, joint names in the header; written atomically."""
-    return write_text(path, csv_text(result))
+    return write_text(arguments.path(path, "path", ExportError), csv_text(result))
 
 
 # ---- thinning ------------------------------------------------------------------------------
@@ -99,7 +116,7 @@ def thin(result: Result, rate: float | None = None, points: int | None = None) -
     """Grid indices of the points to keep: every k-th step for `rate` Hz (k = round(1 / (rate ·
     dt)), at least 1), or `points` points spread evenly; the ends and the vias always. All of
     them without either."""
-    t = np.asarray(result.t, dtype=float)
+    t = _checked(result)[0]
     n = len(t) - 1
     vias = [int(np.argmin(np.abs(t - v.t))) for v in result.vias]
     keep = sorted({0, n, *vias})
@@ -162,7 +179,14 @@ def joint_trajectory(
     t, q, qd, qdd = _checked(result)
     if not isinstance(frame_id, str):
         raise ExportError(f"frame_id must be a string, got {type(frame_id).__name__}")
-    idx = np.arange(len(t)) if indices is None else np.asarray(indices, dtype=int)
+    try:
+        idx = np.arange(len(t)) if indices is None else np.asarray(indices, dtype=int)
+    except (TypeError, ValueError, OverflowError):
+        raise ExportError(
+            f"indices must be grid indices (whole numbers), got {indices!r:.40}"
+        ) from None
+    if idx.ndim != 1 or (idx.size and (idx.min() < 0 or idx.max() >= len(t))):
+        raise ExportError(f"indices must be a list of grid indices in [0, {len(t) - 1}]")
     points = []
     for i in idx.tolist():
         points.append(
@@ -216,5 +240,6 @@ def write_trajectory(
 ) -> Path:
     """Write `joint_trajectory(result)`, thinned by `rate` or `points` (`thin`): YAML for a
     .yaml / .yml path, else JSON; atomically."""
+    name = arguments.path(path, "path", ExportError)
     msg = joint_trajectory(result, thin(result, rate, points), frame_id=frame_id, stamp=stamp)
-    return write_text(path, trajectory_text(msg, trajectory_format(path)))
+    return write_text(name, trajectory_text(msg, trajectory_format(name)))

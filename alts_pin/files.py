@@ -14,6 +14,7 @@ a device, a pipe or a file that grows past the bound is refused with a line that
 
 from __future__ import annotations
 
+import errno
 import hashlib
 import os
 import stat
@@ -59,17 +60,17 @@ def write_atomic(
 
 def _write_atomic(path: Path, write: Callable[[IO], None], binary: bool) -> Path:
     how, encoding = ("wb", None) if binary else ("w", "utf-8")
-    target = path.resolve() if path.is_symlink() else path
     try:
-        mode = target.stat().st_mode
+        mode = path.stat().st_mode  # through a symlink (/dev/stdout is one, to a pipe)
     except FileNotFoundError:
         mode = None
     if mode is not None and not stat.S_ISREG(mode):
         if stat.S_ISDIR(mode):
             raise IsADirectoryError(21, "is a directory", str(path))
-        with open(target, how, encoding=encoding) as fh:  # a device or a pipe: no rename
+        with _open_special(path, how, encoding) as fh:  # a device or a pipe: no rename
             write(fh)
         return path
+    target = path.resolve() if path.is_symlink() else path
     target.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".tmp", dir=target.parent)
     try:
@@ -84,6 +85,19 @@ def _write_atomic(path: Path, write: Callable[[IO], None], binary: bool) -> Path
         Path(tmp).unlink(missing_ok=True)
         raise
     return path
+
+
+def _open_special(target: Path, how: str, encoding: str | None) -> IO:
+    """A device or a named pipe opened for writing; a pipe that no process reads is an error
+    (opening it would wait for a reader forever)."""
+    try:
+        fd = os.open(target, os.O_WRONLY | os.O_NONBLOCK | getattr(os, "O_CLOEXEC", 0))
+    except OSError as exc:
+        if exc.errno == errno.ENXIO:
+            raise OSError(errno.ENXIO, "no process reads this named pipe", str(target)) from None
+        raise
+    os.set_blocking(fd, True)  # then written as any file: a slow reader is waited for
+    return os.fdopen(fd, how, encoding=encoding)
 
 
 def write_text(path: str | os.PathLike, text: str) -> Path:

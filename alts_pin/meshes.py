@@ -153,7 +153,7 @@ def _reason(text: str) -> str:
     """The loader's own words: what follows `message:` in coal's error text, on one line."""
     if "message:" not in text:
         return ""
-    body = text.split("message:", 1)[1]
+    body = text.split("message:", 1)[1].split("Hint:", 1)[0]  # its hint is about folders
     return " ".join(line.strip() for line in body.splitlines() if line.strip())
 
 

@@ -1,9 +1,14 @@
-"""A fuzz pass over the command line and the URDF loader: random and mutated inputs.
+"""A fuzz pass over the command line, the URDF loader and the public API: random and mutated
+inputs.
 
 Every case must end as a result or as our own error: for the CLI an exit code 0, 1, 2 or 3 and,
 when not 0, exactly one line `alts-pin: error: …` on stderr; for the loader a Robot or a
-RobotError. Anything else (another exception, a hang past the case's time bound, a result with
-NaN) is a finding. Run as `python tests/fuzz.py --cases 10000` for a long pass; tests/test_fuzz.py
+RobotError; for the API a value or an AltsPinError. Families: mutated command lines, small
+damaged URDFs, and (tests/fuzz_hostile.py) hostile URDF structure (DTDs, entities, nesting, size,
+tree defects, encodings, device meshes), API calls with odd arguments, result files of any JSON
+shape, and joint names that try to break the CSV and YAML exports. Anything else (another
+exception, a hang past the case's time bound, a result with NaN, an export that does not read
+back) is a finding. Run as `python tests/fuzz.py --cases 10000` for a long pass; tests/test_fuzz.py
 runs a short one in `make test`. Memory is capped (RLIMIT_AS) so that unbounded work shows as
 a finding instead of exhausting the machine.
 """
@@ -26,6 +31,9 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
+sys.path.insert(0, str(ROOT / "tests"))
+
+import fuzz_hostile as hostile  # noqa: E402  (the families of issue 22, beside this file)
 
 # command lines a user types; the fuzzer mutates them (each plans little, so a case is fast)
 SEEDS = [
@@ -206,11 +214,39 @@ def _alarm(signum, frame):
     raise _Timeout
 
 
+def _case(rng: random.Random, case_dir: Path, urdf_file: Path, base: dict):
+    """(family, the input as the report shows it, the check to run) of one case."""
+    draw = rng.random()
+    if draw < 0.2:
+        what = _urdf(rng)
+        return "urdf", what, lambda: _urdf_case(what, case_dir)
+    if draw < 0.35:
+        data = hostile.hostile_urdf(rng, case_dir)
+        return (
+            "hostile-urdf",
+            data[:300].decode("latin-1"),
+            lambda: hostile.urdf_bytes_case(data, case_dir, rng),
+        )
+    if draw < 0.5:
+        name, kw = hostile.api_call(rng, case_dir, base)
+        return "api", f"{name}({kw!r:.300})", lambda: hostile.api_case(name, kw, base)
+    if draw < 0.58:
+        text = hostile.json_shape(rng, base["valid"])
+        return "json", text[:300], lambda: hostile.json_case(text, case_dir)
+    if draw < 0.63:
+        names = hostile.joint_names(rng, 3)
+        return "names", names, lambda: hostile.names_case(names, base["result"], case_dir)
+    line = rng.choice(SEEDS).replace("OUT", str(case_dir)).replace("URDF", str(urdf_file))
+    what = _mutate(rng, line.split())
+    return "cli", what, lambda: _cli_case(what, case_dir)
+
+
 def run(cases: int, seed: int, seconds: float, case_seconds: int = 20) -> dict:
     """Fuzz `cases` inputs (or until `seconds` pass); returns counts and findings."""
     rng = random.Random(seed)
     signal.signal(signal.SIGALRM, _alarm)
-    found, done, t0 = [], {"cli": 0, "urdf": 0}, time.monotonic()
+    found, t0 = [], time.monotonic()
+    done = dict.fromkeys(("cli", "urdf", "hostile-urdf", "api", "json", "names"), 0)
     here = Path.cwd()
     with tempfile.TemporaryDirectory() as tmp:
         os.chdir(tmp)  # a relative output path lands in the case's folder, not the checkout
@@ -218,19 +254,14 @@ def run(cases: int, seed: int, seconds: float, case_seconds: int = 20) -> dict:
         from alts_pin.urdfgen import planar_urdf
 
         urdf_file.write_text(planar_urdf(3))
+        base = hostile.api_base(Path(tmp))
+        base["valid"] = base["result"].to_dict()
         for k in range(cases):
             if time.monotonic() - t0 > seconds:
                 break
             case_dir = Path(tmp) / f"c{k}"
             case_dir.mkdir()
-            if rng.random() < 0.3:
-                kind, what = "urdf", _urdf(rng)
-                check = lambda what=what, d=case_dir: _urdf_case(what, d)  # noqa: E731
-            else:
-                line = rng.choice(SEEDS).replace("OUT", str(case_dir))
-                line = line.replace("URDF", str(urdf_file))
-                kind, what = "cli", _mutate(rng, line.split())
-                check = lambda what=what, d=case_dir: _cli_case(what, d)  # noqa: E731
+            kind, what, check = _case(rng, case_dir, urdf_file, base)
             signal.alarm(case_seconds)
             try:
                 problem = check()
@@ -245,7 +276,7 @@ def run(cases: int, seed: int, seconds: float, case_seconds: int = 20) -> dict:
                 signal.alarm(0)
             done[kind] += 1
             if problem:
-                found.append({"kind": kind, "input": what, "problem": problem})
+                found.append({"kind": kind, "input": repr(what)[:400], "problem": problem})
         os.chdir(here)
     return {"cases": done, "findings": found, "seconds": round(time.monotonic() - t0, 1)}
 

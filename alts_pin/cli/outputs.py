@@ -77,6 +77,8 @@ def check_outputs(args: argparse.Namespace) -> None:
         path = Path(value)
         if path.is_dir():
             raise AltsPinError(f"--{name} {value}: is a folder; give a file name inside it")
+        if path.exists() and not path.is_file():
+            continue  # a device or a pipe (/dev/stdout, /dev/null): written directly
         try:
             key = path.resolve()
         except OSError:  # a relative path in a working folder that was deleted
