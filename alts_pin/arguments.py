@@ -24,6 +24,7 @@ from .errors import AltsPinError, ConfigError, RobotError, TaskError
 __all__ = [
     "PLAN_MEMORY",
     "hide_arguments",
+    "is_text",
     "paper_task_arguments",
     "path",
     "paths",
@@ -66,6 +67,15 @@ def paths(value: object, name: str, error: Error) -> tuple[str, ...]:
     if not isinstance(value, Sequence | set | frozenset):
         raise error(f"{name} must be a list of folders, got {_type_name(value)}")
     return tuple(path(v, f"{name}[{k}]", error) for k, v in enumerate(value))
+
+
+def is_text(value: str) -> bool:
+    """`value` is text UTF-8 can hold (a lone surrogate, as JSON's "\\udc80" makes, is not)."""
+    try:
+        value.encode("utf-8")
+    except UnicodeEncodeError:
+        return False
+    return True
 
 
 def text(value: object, name: str, error: Error, optional: bool = True) -> str | None:

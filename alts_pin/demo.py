@@ -142,7 +142,8 @@ def _parse(text: str, where: str) -> tuple[list[str] | None, list[list[float]], 
             rows.append(values)
             lines.append(number)
     except csv.Error as exc:
-        raise TaskError(f"{where}, line {reader.line_num}: not CSV ({exc})") from None
+        why = "a cell longer than any number" if "field limit" in str(exc) else f"not CSV ({exc})"
+        raise TaskError(f"{where}, line {reader.line_num}: {why}") from None
     if header is not None and rows and len(header) != len(rows[0]):
         raise TaskError(
             f"{where}: the header names {len(header)} columns, the rows have {len(rows[0])}"

@@ -71,7 +71,7 @@ def _checked(result: Result) -> tuple[np.ndarray, ...]:
     if not isinstance(result, Result):
         raise ExportError(f"result must be a Result (alts_pin.plan), got {type(result).__name__}")
     for name in result.joint_names:
-        if not isinstance(name, str) or not _encodable(name):
+        if not isinstance(name, str) or not arguments.is_text(name):
             raise ExportError(f"cannot export: joint name {name!r:.40} is no UTF-8 text")
     arrays = tuple(np.asarray(getattr(result, k), dtype=float) for k in ("t", "q", "qd", "qdd"))
     n = len(result.joint_names)
@@ -82,14 +82,6 @@ def _checked(result: Result) -> tuple[np.ndarray, ...]:
         if not np.isfinite(arr).all():
             raise ExportError(f"cannot export: {name} holds non-finite values (NaN or inf)")
     return arrays
-
-
-def _encodable(text: str) -> bool:
-    try:
-        text.encode("utf-8")
-    except UnicodeEncodeError:  # a lone surrogate
-        return False
-    return True
 
 
 def csv_text(result: Result) -> str:

@@ -146,6 +146,8 @@ def _tree(raw: bytes, where: str) -> ET.Element:
         ) from None
     except ET.ParseError as exc:
         raise RobotError(f"malformed {where}: not well-formed XML ({exc})") from None
+    except (ValueError, LookupError) as exc:  # an encoding the parser cannot read
+        raise RobotError(f"malformed {where}: cannot read its encoding ({exc})") from None
     return events.root
 
 

@@ -229,7 +229,8 @@ def test_sigkill_of_a_sweep_leaves_no_worker_behind(tmp_path):
         time.sleep(0.2)  # both workers have run tasks (a worker that never got one idles
     # until loky's own timeout: docs/reliability.md)
     proc.kill()  # SIGKILL: no handler runs in the sweep's process
-    proc.communicate(timeout=30)
+    _, err = proc.communicate(timeout=30)  # what the workers and loky's tracker still said
+    assert "resource_tracker" not in err and "Traceback" not in err, err
     deadline = time.monotonic() + 20
     while time.monotonic() < deadline:  # the workers notice within a second or two
         try:

@@ -9,6 +9,7 @@ from dataclasses import fields
 
 import numpy as np
 
+from ..arguments import is_text
 from ..errors import ResultError
 from ..files import read_bounded
 from ..tasks import MAX_JOINTS, MAX_STEPS
@@ -91,6 +92,8 @@ class Reader:
         return v
 
     def typed(self, v: object, kind: type, where: str, optional: bool = False) -> object:
+        if isinstance(v, str) and kind is str and not is_text(v):
+            raise self.fail(where, "must be text, got a lone surrogate (no UTF-8 text)")
         if (
             (v is None and optional)
             or (isinstance(v, kind) and not isinstance(v, bool))
