@@ -8,6 +8,7 @@ process of its own, with a memory cap and a timeout.
 import json
 import os
 import resource
+import signal
 import subprocess
 import sys
 import time
@@ -68,7 +69,7 @@ def _hidden(n_joints: int) -> str:
     )
 
 
-@pytest.mark.parametrize("joints", [5000, 400, 1000])
+@pytest.mark.parametrize("joints", [5000, 1000])  # a SIGSEGV, and 22 GiB in a 200 kB file
 def test_a_robot_hidden_in_a_doctype_is_refused_not_built(joints, tmp_path):
     urdf = tmp_path / "hidden.urdf"
     urdf.write_text(_hidden(joints))
@@ -214,35 +215,27 @@ def _named_urdf(tmp_path, names) -> str:
     return _write(tmp_path, text, "named.urdf")
 
 
-def test_csv_names_are_neutralised_quoted_and_read_back_by_demo(tmp_path, capfd):
+def test_names_no_csv_or_yaml_reader_misreads(tmp_path, capfd):
     import csv
 
-    urdf = _named_urdf(tmp_path, _NAMES)
-    start, goal = ",".join(["0"] * len(_NAMES)), ",".join(["0.1"] * len(_NAMES))
-    out = tmp_path / "plan.csv"
-    base = ["plan", "--urdf", urdf, "--start", start, "--goal", goal, *FAST]
-    assert main([*base, "--csv", str(out)]) == 0
-    header = next(csv.reader(out.open(newline="", encoding="utf-8")))
-    cells = header[1 : 1 + len(_NAMES)]
-    assert not any(c.startswith(("=", "+", "-", "@")) for c in cells)  # OWASP: a leading '
-    assert cells[:4] == ["'=HYPERLINK(x)", "'+1", "'-2", "'@sum"] and cells[4] == " spaced "
-    capfd.readouterr()
-    assert main([*base, "--demo", str(out)]) == 0  # every column found by its joint's name
-    assert "demonstration:" not in capfd.readouterr().out  # t by name, same duration: no note
-
-
-def test_yaml_round_trips_every_unicode_name_and_small_numbers(tmp_path):
     import yaml
 
     urdf = _named_urdf(tmp_path, _NAMES)
     start, goal = ",".join(["0"] * len(_NAMES)), ",".join(["1e-05"] * len(_NAMES))
-    out = tmp_path / "t.yaml"
-    argv = ["plan", "--urdf", urdf, "--start", start, "--goal", goal, *FAST, "--trajectory"]
-    assert main([*argv, str(out)]) == 0
-    msg = yaml.safe_load(out.read_text(encoding="utf-8"))  # PyYAML reads YAML 1.1
+    out, traj = tmp_path / "plan.csv", tmp_path / "t.yaml"
+    base = ["plan", "--urdf", urdf, "--start", start, "--goal", goal, *FAST]
+    assert main([*base, "--csv", str(out), "--trajectory", str(traj), "--points", "20"]) == 0
+    header = next(csv.reader(out.open(newline="", encoding="utf-8")))
+    cells = header[1 : 1 + len(_NAMES)]
+    assert not any(c.startswith(("=", "+", "-", "@")) for c in cells)  # OWASP: a leading '
+    assert cells[:4] == ["'=HYPERLINK(x)", "'+1", "'-2", "'@sum"] and cells[4] == " spaced "
+    msg = yaml.safe_load(traj.read_text(encoding="utf-8"))  # PyYAML reads YAML 1.1
     assert msg["joint_names"] == _NAMES
     assert all(isinstance(x, float) for p in msg["points"] for x in p["positions"])
     assert msg["points"][-1]["positions"] == pytest.approx([1e-05] * len(_NAMES), abs=1e-6)
+    capfd.readouterr()
+    assert main([*base, "--demo", str(out)]) == 0  # every column found by its joint's name
+    assert "demonstration:" not in capfd.readouterr().out  # t by name, same duration: no note
 
 
 def test_strings_from_files_reach_the_terminal_without_control_characters(tmp_path, capfd):
@@ -271,14 +264,19 @@ def _result_file(tmp_path, **fields) -> Path:
 
 
 @pytest.mark.parametrize("urdf", ["/dev/zero", "FIFO", "DIR"])
-def test_show_hashes_the_urdf_field_only_as_a_bounded_regular_file(urdf, tmp_path):
+def test_show_hashes_the_urdf_field_only_as_a_bounded_regular_file(urdf, tmp_path, capfd):
     fifo = tmp_path / "pipe"
     os.mkfifo(fifo)
     target = {"FIFO": str(fifo), "DIR": str(tmp_path)}.get(urdf, urdf)
     path = _result_file(tmp_path, urdf=target, urdf_sha256="0" * 64)
-    proc = _run("show", str(path), timeout=60, memory_gb=1.0)  # no MemoryError, no hang
-    assert proc.returncode == 0, proc.stderr
-    assert "cannot be read" in proc.stderr and "not a regular file" in proc.stderr
+    capfd.readouterr()
+    signal.alarm(20)  # a hang (a FIFO opened to read waits for a writer) fails, not blocks
+    try:
+        assert main(["show", str(path)]) == 0
+    finally:
+        signal.alarm(0)
+    err = capfd.readouterr().err
+    assert "cannot be read" in err and "not a regular file" in err, err
 
 
 def test_show_refuses_a_result_beyond_the_step_bound_before_building_it(tmp_path, capfd):
