@@ -25,7 +25,7 @@ import numpy as np
 import pinocchio as pin
 
 from . import ik as ik_mod
-from . import meshes
+from . import meshes, urdfdoc
 from .chains import frame_id_of
 from .errors import RobotError, TaskError
 
@@ -350,14 +350,15 @@ class Robot:
     def _geometry(self, kind: pin.GeometryType) -> pin.GeometryModel:
         """The geometry of the checked URDF text; every mesh found and bounded first, a failure
         naming the mesh and the reason (`meshes`)."""
-        refs = meshes.references(self.urdf_xml, kind == pin.GeometryType.VISUAL)
+        text = self.urdf_xml
+        if text is None and self.urdf_path is not None:  # a Robot built by hand from a file
+            text = urdfdoc.read(self.urdf_path).text
+        refs = meshes.references(text, kind == pin.GeometryType.VISUAL)
         dirs = meshes.search_dirs(self.package_dirs, self.urdf_path, refs)
         files = meshes.check(refs, dirs, self.name)
         try:
             with c_stderr_captured() as log:
-                return pin.buildGeomFromUrdfString(
-                    self.model, self.urdf_xml, kind, package_dirs=dirs
-                )
+                return pin.buildGeomFromUrdfString(self.model, text, kind, package_dirs=dirs)
         except (ValueError, RuntimeError, OSError) as exc:
             raise meshes.failure(self.name, exc, urdfdom_reason(log), refs, files) from None
 
@@ -371,12 +372,13 @@ def c_stderr_captured() -> Iterator[list[str]]:
     try:
         sys.stderr.flush()
         saved = os.dup(2)
-        tmp = tempfile.TemporaryFile()
     except (OSError, ValueError, AttributeError):
-        # no usable fd 2 (embedded interpreter), no descriptor or temporary folder left (limits
-        # of the process, TMPDIR gone): nothing is captured, the parse still runs
-        with contextlib.suppress(NameError, OSError):
-            os.close(saved)
+        yield log  # no usable fd 2 (embedded interpreter): nothing to capture
+        return
+    try:
+        tmp = tempfile.TemporaryFile()
+    except OSError:  # no descriptor or temporary folder left (TMPDIR gone): the parse still runs
+        os.close(saved)
         yield log
         return
     with tmp:

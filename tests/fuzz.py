@@ -189,21 +189,7 @@ def _no_nan(name: str) -> float:
 
 
 def _urdf_case(text: str, folder: Path) -> str | None:
-    from alts_pin.errors import RobotError
-    from alts_pin.urdf import load_robot
-
-    path = folder / "fz.urdf"
-    path.write_text(text)
-    try:
-        robot = load_robot(str(path))
-    except RobotError:
-        return None
-    import numpy as np
-
-    q = robot.neutral()
-    if not np.isfinite(robot.position(q)).all():
-        return "a loaded robot with a non-finite end-effector position"
-    return None
+    return hostile.urdf_bytes_case(text.encode("utf-8"), folder)
 
 
 class _Timeout(Exception):

@@ -46,9 +46,28 @@ def _robot(body: str, head: str = "", name: str = "fz") -> str:
 def hostile_urdf(rng: random.Random, folder: Path) -> bytes:
     """A URDF whose structure attacks a reader: DTDs and entities, nesting, size, tree defects,
     encodings, odd names and numbers, meshes that are devices."""
+    kind = rng.randrange(16)
+    if kind < 6:
+        text = _structure(rng, kind)
+    elif kind < 11:
+        text = _content(rng, kind, folder)
+    else:
+        text = _robot("".join(_chain(rng.randint(1, 4))))
+    head = rng.choice(['<?xml version="1.0"?>', '<?xml version="1.0" encoding="UTF-8"?>', ""])
+    encoding = rng.choice(["utf-8", "utf-8", "utf-16", "utf-32", "latin-1", "utf-8-sig"])
+    if encoding != "utf-8" and rng.random() < 0.8:
+        head = f'<?xml version="1.0" encoding="{encoding.replace("-sig", "")}"?>'
+    text = head + text
+    data = text.encode(encoding, errors="replace")
+    if rng.random() < 0.1:
+        data = data[: rng.randrange(len(data))]
+    return data
+
+
+def _structure(rng: random.Random, kind: int) -> str:
+    """Attacks on the document: hidden robots, entities, nesting, size, joints, tree defects."""
     links, joints = _chain(rng.randint(1, 4))
     big = rng.choice([150, 301, 400, 1000, 5000])
-    kind = rng.randrange(16)
     if kind == 0:  # a robot hidden inside an entity (what urdfdom built before)
         hidden = _robot("".join(_chain(big))).replace("<", "&lt;").replace('"', "&quot;")
         text = _robot(links + joints + "&h;", f'<!DOCTYPE robot [<!ENTITY h "{hidden}">]>')
@@ -77,7 +96,13 @@ def hostile_urdf(rng: random.Random, folder: Path) -> bytes:
             '<joint name="y"><parent link="l0"/><child link="l1"/></joint>',
         ])  # fmt: skip
         text = _robot(links + joints + defect)
-    elif kind == 6:  # axes and numbers at the edges of floats
+    return text
+
+
+def _content(rng: random.Random, kind: int, folder: Path) -> str:
+    """Attacks in the content: numbers at the edges of floats, names, markup, sizes, meshes."""
+    links, joints = _chain(rng.randint(1, 4))
+    if kind == 6:  # axes and numbers at the edges of floats
         axis = rng.choice(["1e-200 1e-200 0", "5e-324 0 0", "0 0 2", "0 0 1e-7", "0 0 1e11",
                            "1e-6 0 0", "0 0 -0", "0 0 1 0", "nan 0 1"])  # fmt: skip
         links, joints = _chain(rng.randint(1, 3), axis)
@@ -104,25 +129,16 @@ def hostile_urdf(rng: random.Random, folder: Path) -> bytes:
         geometry = f'<geometry><mesh filename="{mesh}"/></geometry>'
         visual = f'<link name="l0"><visual>{geometry}</visual></link>'
         text = _robot(links.replace('<link name="l0"/>', visual) + joints)
-    else:
-        text = _robot(links + joints)
-    head = rng.choice(['<?xml version="1.0"?>', '<?xml version="1.0" encoding="UTF-8"?>', ""])
-    encoding = rng.choice(["utf-8", "utf-8", "utf-16", "utf-32", "latin-1", "utf-8-sig"])
-    if encoding != "utf-8" and rng.random() < 0.8:
-        head = f'<?xml version="1.0" encoding="{encoding.replace("-sig", "")}"?>'
-    text = head + text
-    data = text.encode(encoding, errors="replace")
-    if rng.random() < 0.1:
-        data = data[: rng.randrange(len(data))]
-    return data
+    return text
 
 
-def urdf_bytes_case(data: bytes, folder: Path, rng: random.Random) -> str | None:
-    """load_robot ends as a Robot (finite FK; its geometry a model or our error) or RobotError."""
+def urdf_bytes_case(data: bytes, folder: Path, meshes: bool = False) -> str | None:
+    """load_robot ends as a Robot (finite FK; with `meshes`, its geometry a model or our error)
+    or RobotError."""
     from alts_pin.errors import RobotError
     from alts_pin.urdf import load_robot
 
-    path = folder / "hostile.urdf"
+    path = folder / "fz.urdf"
     path.write_bytes(data)
     try:
         robot = load_robot(str(path))
@@ -130,7 +146,7 @@ def urdf_bytes_case(data: bytes, folder: Path, rng: random.Random) -> str | None
         return None
     if not np.isfinite(robot.position(robot.neutral())).all():
         return "a loaded robot with a non-finite end-effector position"
-    if rng.random() < 0.3:
+    if meshes:
         try:
             robot.visual_model  # noqa: B018 - loading the meshes is the test
         except RobotError:
