@@ -8,6 +8,7 @@ import signal
 from pathlib import Path
 
 from ..core.config import PROFILES, Config
+from ..errors import OutputError
 from ..paper.grid import TASKS
 from ..paper.presets import PAPER_ROBOTS
 from ..planner import METHODS
@@ -120,6 +121,11 @@ def run(args: argparse.Namespace) -> int:
         _, summaries, figs = reproduce(
             grids, out, args.jobs, args.quiet, args.scheduler, figures=not args.no_figures
         )
+    except OSError as exc:
+        if exc.filename:
+            raise
+        # runs.jsonl is appended by the sweep with the file's name unsaid: the folder is
+        raise OutputError(exc.errno, exc.strerror or str(exc), str(out)) from None
     except KeyboardInterrupt:
         if args.jobs != 1:
             _stop_workers()
