@@ -86,7 +86,8 @@ TYPED = {
     "--csv": ["OUT/a.csv", "OUT/a.json", "/dev/full"],
     "--trajectory": ["OUT/t.yaml", "OUT/t.json", "OUT"],
     "--frame": ["ee", "tool0", "base_link", "nosuch", ""],
-    "--via-times": ["1.5", "1:2:1e-9", "1.25:1.95:0.05", "x", "1,1,1"],
+    "--via-times": ["1.5", "1:2:1e-9", "1.25:1.45:0.1", "x", "1,1,1"],  # a 15-time grid × 5 seeds
+    # × 2 profiles is a real 150-run sweep, ~20 s on a loaded machine: not a hang, left out
     "--methods": ["alts", ",", "alts,nope", "ilwr-exact"],
 }  # fmt: skip
 
