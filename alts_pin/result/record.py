@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import html
 import json
 import math
 import os
@@ -94,15 +93,14 @@ class Result:
         """What a notebook shows for a result: the verdict first, then cost and errors."""
         verdict = {True: "ok", False: "NOT OK", None: "not checked"}[self.ok]
         bad = [j for j in (self.limits.joints if self.limits else ()) if not j.ok]
-        esc = html.escape  # names come from files: a URDF's robot, a result's method
         lines = [
-            f"<b>{esc(self.method)}</b> on {esc(self.robot)}, seed {self.seed}: <b>{verdict}</b>",
+            f"<b>{self.method}</b> on {self.robot}, seed {self.seed}: <b>{verdict}</b>",
             f"cost {self.cost.total:.4e}; vias "
             + ", ".join(
                 f"{v.joint_rad:.1e} rad / {v.cartesian_mm:.2f} mm" for v in self.errors.vias
             ),
-            *(f"limit: {esc(j.joint)} {esc(j.worst)} {j.ratio:.2f}× at {j.t:.2f} s" for j in bad),
-            *(f"warning: {esc(w)}" for w in self.warnings),
+            *(f"limit: {j.joint} {j.worst} {j.ratio:.2f}× at {j.t:.2f} s" for j in bad),
+            *(f"warning: {w}" for w in self.warnings),
         ]
         return "<br>".join(lines)
 
