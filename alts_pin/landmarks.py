@@ -84,7 +84,7 @@ def landmark_term(
             rotations[k] = v.rotation
     return Landmark(
         weight=float(weight),
-        steps=np.array([m for _, m in vias]),
+        at=np.array([m for _, m in vias]),
         positions=np.array([task.via_position(v) for v, _ in vias]),
         rotations=rotations,
         rotation_weight=float(rotation_weight),

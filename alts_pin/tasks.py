@@ -16,6 +16,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from . import arguments
 from .chains import check_moves_frame
 from .errors import IKError, TaskError
 from .ik import pose_from_xyzrpy
@@ -434,6 +435,9 @@ def make_task(
     IK restarts. `space` "task" scores every via by the frame's pose at its time (a landmark)
     instead of by its IK's joint values ("joint", the paper's way).
     """
+    arguments.task_arguments(
+        robot, start, goal, vias, joints, duration, dt, rng, cartesian, q_fixed, seed
+    )
     if space not in SPACES:
         raise TaskError(f"space must be joint or task, got {space!r}")
     if isinstance(robot, str):

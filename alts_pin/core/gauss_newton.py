@@ -37,7 +37,7 @@ def local_optimum(dmp: DMP, basis: Basis, problem: Problem, start: np.ndarray) -
     held = cost.constraint_rows(n, tg)
     cons = Constraints.of(affine_of(units, held, dmp.dt), held) if held else None
     coupled = [t for t in cost.priced if not t.quadratic and hasattr(t, "gauss_newton")]
-    maps = [_q_map(units, t.steps, dmp.dt) for t in coupled]  # (D, V, 1+P) each
+    maps = [_q_map(units, t.at, dmp.dt) for t in coupled]  # (D, V, 1+P) each
     d, p = rows.shape[0], rows.shape[2] - 1
     z = np.broadcast_to(np.eye(p), (d, p, p)) if cons is None else cons.null  # (D, P, n)
     w0 = start if cons is None else cons.project(start)

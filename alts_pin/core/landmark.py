@@ -26,10 +26,10 @@ Jacobian = Callable[[np.ndarray], tuple[np.ndarray, np.ndarray]]
 
 @dataclass(frozen=True)
 class Landmark(Term):
-    """Landmarks at `steps` (V,): positions (V, 3) and rotations (V, 3, 3) (NaN: position only);
-    `weight` per m², `rotation_weight` per rad²."""
+    """Landmarks at steps `at` (V,): positions (V, 3) and rotations (V, 3, 3) (NaN: position
+    only); `weight` per m², `rotation_weight` per rad²."""
 
-    steps: np.ndarray = field(default_factory=lambda: np.zeros(0, int))
+    at: np.ndarray = field(default_factory=lambda: np.zeros(0, int))
     positions: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))
     rotations: np.ndarray = field(default_factory=lambda: np.zeros((0, 3, 3)))
     rotation_weight: float = 0.0
@@ -46,7 +46,7 @@ class Landmark(Term):
         return ~np.isnan(self.rotations[:, 0, 0])
 
     def needs(self, n, targets):
-        return {"q": np.asarray(self.steps)}
+        return {"q": np.asarray(self.at)}
 
     def errors(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Position errors (…, V, 3) (m) and rotation errors log₃(R*ᵀR) (…, V, 3) (rad) of the
@@ -65,15 +65,15 @@ class Landmark(Term):
         return self.weight * (p * p).sum(-1) + self.rotation_weight * (log * log).sum(-1)
 
     def step_costs(self, sig, n, targets):
-        q = sig.full("q")[..., np.asarray(self.steps)]
+        q = sig.full("q")[..., np.asarray(self.at)]
         out = np.zeros((*q.shape[:-2], 1, n))  # one row: a coupled term has no joint of its own
-        out[..., 0, np.asarray(self.steps) - 1] = self._per_via(q)
+        out[..., 0, np.asarray(self.at) - 1] = self._per_via(q)
         return out
 
     def steps(self, sig, targets):
-        per = self._per_via(sig.get("q", self.steps))
+        per = self._per_via(sig.get("q", self.at))
         out = np.zeros((per.shape[0], sig.n))
-        out[:, np.asarray(self.steps) - 1] = per
+        out[:, np.asarray(self.at) - 1] = per
         return out
 
     def joints(self, sig, targets):

@@ -25,6 +25,8 @@ from meshcat.animation import Animation
 from meshcat.servers.tree import SceneTree, find_node, walk
 from pinocchio.visualize import MeshcatVisualizer
 
+from .. import arguments
+from ..arguments import hide_arguments, time_argument, view_arguments
 from ..errors import AltsPinError, RobotError
 from ..files import write_text
 from ..result import Result
@@ -61,6 +63,10 @@ class _Visualizer(MeshcatVisualizer):
 def _rgba(g: pin.GeometryObject) -> tuple[float, float, float, float]:
     r, gr, b, a = (float(c) for c in g.meshColor)
     return (r, gr, b, a)
+
+
+#: The most key frames × visual geometries an animation holds (~100 bytes each in the page).
+MAX_KEYFRAMES = 2_000_000
 
 
 class _Recorder:
@@ -150,13 +156,13 @@ class Scene:
         scene (robot, markers, path, grid, axes). Both can also be given in the page's URL
         fragment, e.g. `file.html#t=2.5&hide=grid`.
         """
-        return page.render(self, time, tuple(hide))
+        return page.render(self, time_argument(time), hide_arguments(hide))
 
     def write_html(
         self, path: str | os.PathLike[str], time: float | None = None, hide: Sequence[str] = ()
     ) -> Path:
         """Write `static_html()` to `path` (folders created); return the path."""
-        path = Path(path)
+        path = Path(arguments.path(path, "path", AltsPinError))
         path.parent.mkdir(parents=True, exist_ok=True)
         write_text(path, self.static_html(time, hide))  # whole or not at all
         return path
@@ -206,6 +212,7 @@ def animate(
     `meshes`: "light" simplifies the robot's meshes to what a page carries
     (`meshes.FACE_BUDGET`), "full" draws the mesh files as they are.
     """
+    view_arguments(result, robot, viewer, max_fps, loop)
     if meshes not in MESHES:
         raise AltsPinError(f"meshes must be one of {', '.join(MESHES)}, got {meshes!r}")
     _check_result(result)
@@ -226,6 +233,7 @@ def animate(
         root[OBSTACLES_NODE].delete()
 
     t = np.asarray(result.t, dtype=float)
+    _check_keyframes(t, visual_model(robot), max_fps)
     Q = robot.full_configurations(result.joint_names, result.q, q_fixed)
     # Visual geometry only: collision meshes would double the page for a hidden layer.
     geom = visual_model(robot)
@@ -299,6 +307,23 @@ def _check_result(result: Result) -> None:
         problems.append("t is not increasing")
     if problems:
         raise AltsPinError(f"cannot animate this result: {problems[0]}")
+
+
+def check_scene(robot: Robot, n_steps: int, dt: float, max_fps: float = _MAX_FPS) -> None:
+    """Before a plan is made: the robot's meshes load (RobotError naming the mesh) and its
+    animation on a grid of `n_steps` steps of `dt` s stays within MAX_KEYFRAMES."""
+    _check_keyframes(np.arange(n_steps + 1) * dt, visual_model(robot), max_fps)
+
+
+def _check_keyframes(t: np.ndarray, geom: pin.GeometryModel, max_fps: float) -> None:
+    frames = len(_frame_indices(t, max_fps)[0])
+    count = frames * len(geom.geometryObjects)
+    if count > MAX_KEYFRAMES:
+        raise AltsPinError(
+            f"the animation would hold {frames:,} frames × {len(geom.geometryObjects):,} "
+            f"meshes = {count:,} key frames; at most {MAX_KEYFRAMES:,}: use a larger dt or "
+            "fewer frames per second (max_fps)"
+        )
 
 
 def _frame_indices(t: np.ndarray, max_fps: float) -> tuple[np.ndarray, float]:
