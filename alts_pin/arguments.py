@@ -204,8 +204,7 @@ def plan_arguments(
         raise TaskError(
             "demo must be a pair (t (M,), q (M, D)) of arrays, or alts_pin.demo.read_csv(path)"
         )
-    if acceleration_limit is not None and isinstance(acceleration_limit, str | bytes):
-        raise TaskError(f"acceleration_limit must be numbers, got {acceleration_limit!r:.40}")
+    limit_argument(acceleration_limit, "acceleration_limit")
     if progress is not None and not callable(progress):
         raise TaskError(f"progress must be a function (u, total) or None, got {progress!r:.40}")
     if profile is not None and not isinstance(profile, str):
@@ -217,6 +216,12 @@ def plan_arguments(
     if seed is None:
         raise ConfigError("seed must be a whole number >= 0, got None")
     _check_memory(task, Config.from_options(profile, **options))
+
+
+def limit_argument(value: object, name: str) -> None:
+    """A limit argument of `plan`: None, a number or numbers — never text."""
+    if value is not None and isinstance(value, str | bytes):
+        raise TaskError(f"{name} must be numbers, got {value!r:.40}")
 
 
 def plan_bytes(rollouts: int, joints: int, steps: int) -> int:

@@ -22,7 +22,6 @@ from .core.dmp import DMP, demo_derivatives, fit_weights, minimum_jerk, target_f
 from .core.optimum import optimum
 from .core.problem import Learned, Problem, Targets
 from .errors import ConfigError, TaskError
-from .files import sha256_of
 from .reach import Reach, check_vias
 from .result import (
     BasisTrial,
@@ -154,6 +153,7 @@ def plan(
     arguments.plan_arguments(
         task, method, seed, demo, acceleration_limit, via_tolerance, progress, profile, options
     )
+    arguments.limit_argument(velocity_limit, "velocity_limit")
     if method not in METHODS:
         raise ConfigError(f"unknown method {method!r}; known: {', '.join(METHODS)}")
     seed = _seed(seed)
@@ -306,7 +306,7 @@ def _result(task, method, seed, config, dmp, out, demo_q, plan_s, warnings, opti
         urdf=str(task.robot.urdf_path) if task.robot.urdf_path else None,
         warnings=warnings,
         optimality=optimality,
-        urdf_sha256=sha256_of(task.robot.urdf_path, task.robot.urdf_xml),
+        urdf_sha256=task.robot.urdf_sha256,
         best_update=out.best_update,
     )
 

@@ -70,11 +70,9 @@ def test_the_export_builds_a_joint_trajectory_that_round_trips_bitwise(store, ex
         assert mine.tobytes() == theirs.tobytes()  # bit for bit
 
 
-def test_the_controller_checks_hold_but_the_end_at_rest(exported):
+def test_the_controller_takes_the_default_plan_as_it_is(exported):
     found = problems(exported, UR5_JOINTS)
-    # Plans end today with |q̇(T)| ~1e-4; the integrator's change makes them end at rest
-    # (<= 1e-7). Once it lands, this is `assert found == []` (see the helper's REST).
-    assert all("at the last point is not zero" in p for p in found), found
+    assert found == []  # the default plans end at rest (issue 14): the controller takes them
 
 
 def _synthetic(final_velocity: float) -> dict:

@@ -141,7 +141,7 @@ def _optimum(problem, space, units, rows, blocks, coupled, maps, w, grad_norm, d
             float(errors.max()) if errors.size else 0.0,
             errors,
             np.asarray(joint_part, float),
-        ),  # fmt: skip
+        ),
         kind="local",
         gradient_norm=grad_norm,
     )
