@@ -17,6 +17,8 @@ __all__ = ["MIN_STEPS", "VIA_TOLERANCE", "check_grid", "check_trajectory", "verd
 
 #: A via point is passed when the plan is this close to it: (rad or m per joint, mm Cartesian).
 VIA_TOLERANCE = (1e-3, 1.0)
+#: A landmark's orientation is met when the frame's is this close to it (degrees).
+TOLERANCE_DEG = 1.0
 #: Fewer steps than this resolve neither the forcing's kernels nor eq. (31)'s sums.
 MIN_STEPS = 100
 
@@ -113,7 +115,15 @@ def verdict(
     warnings = [line for j in check.violations for line in _limit_warnings(j)]
     warnings += [_unverified_warning(j) for j in check.unverified]
     for v in errors.vias:
-        if v.joint_rad > tol_rad or v.cartesian_mm > tol_mm:
+        if v.space == "task":  # a landmark: where the frame is, not its IK's joint values
+            deg = v.orientation_deg
+            if v.cartesian_mm > tol_mm or (deg is not None and deg > TOLERANCE_DEG):
+                angle = "" if deg is None else f" / {deg:.2f}°"
+                warnings.append(
+                    f"landmark at {v.t:g} s missed by {v.cartesian_mm:.2f} mm{angle} (tolerance "
+                    f"{tol_mm:g} mm / {TOLERANCE_DEG:g}°)"
+                )
+        elif v.joint_rad > tol_rad or v.cartesian_mm > tol_mm:
             warnings.append(
                 f"via at {v.t:g} s missed by {v.joint_rad:.2e} rad / {v.cartesian_mm:.2f} mm "
                 f"(tolerance {tol_rad:g} rad / {tol_mm:g} mm)"

@@ -18,6 +18,8 @@ from .tasks import Task
 
 __all__ = ["FramePose", "landmark_term", "lever"]
 
+FEW = 64  # up to this many configurations, Pinocchio's own forward kinematics is the faster
+
 
 class FramePose:
     """The planned frame's pose for many planned-joint configurations at once (for every rollout
@@ -33,14 +35,41 @@ class FramePose:
         self.pos_f = np.array(frame.placement.translation)
         self.data = robot.model.createData()  # its own: the robot's shared Data is never touched
         self.columns = robot.joint_indices(task.joints)
+        # Pinocchio's q of the held posture, and where each planned joint's value goes in it:
+        # a direct write where every planned joint has one number and no joint mimics one
+        model = robot.model
+        joints = [model.joints[model.getJointId(j)] for j in task.joints]
+        masters = {m.master for m in robot.mimic}
+        self.direct = all(j.nq == 1 for j in joints) and not masters & set(task.joints)
+        self.base = robot.model_q(task.q_fixed)
+        self.slots = np.array([j.idx_q for j in joints], dtype=int)
 
     def pose(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Positions (B, 3) and rotations (B, 3, 3) of the frame for q (B, D)."""
-        frames = self.kin.placements(np.asarray(q, float))
+        """Positions (B, 3) and rotations (B, 3, 3) of the frame for q (B, D): Pinocchio one
+        configuration at a time for a learner update's few (~5 µs each), the numpy chain of
+        `BatchKinematics` for many."""
+        q = np.asarray(q, float)
+        if len(q) <= FEW:
+            r, model, data = self.robot, self.robot.model, self.data
+            pos, rot = np.empty((len(q), 3)), np.empty((len(q), 3, 3))
+            for k, qk in enumerate(self._model_q(q)):
+                pin.forwardKinematics(model, data, qk)
+                m = pin.updateFramePlacement(model, data, r.frame_id)
+                pos[k], rot[k] = m.translation, m.rotation
+            return pos, rot
+        frames = self.kin.placements(q)
         rj, pj = frames.R[self.parent], frames.p[self.parent]  # (3, 3, B), (3, B)
         rot = np.einsum("ikb,kl->bil", rj, self.rot_f)
         pos = (pj + np.einsum("ikb,k->ib", rj, self.pos_f)).T
         return pos, rot
+
+    def _model_q(self, q: np.ndarray) -> np.ndarray:
+        """Pinocchio's configurations (B, nq) of planned-joint values q (B, D)."""
+        if not self.direct:
+            return self.robot.model_q(self.task.full_q(q))
+        out = np.repeat(self.base[None], len(q), axis=0)
+        out[:, self.slots] = q
+        return out
 
     def jacobian(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """∂p/∂q in world axes and the rotation's ∂δ/∂q in the frame's own axes (R(q + dq) =

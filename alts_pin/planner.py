@@ -13,27 +13,32 @@ from threadpoolctl import threadpool_limits
 
 from . import arguments, checks
 from . import demo as demo_mod
-from .core import cost as cost_mod
 from .core import exact
-from .core.alts import BasisLearning, learn
+from .core.alts import BasisLearning, evaluate, learn
 from .core.bound import bound, rest_to_rest
-from .core.config import TERM_NAMES, Config
+from .core.config import Config
 from .core.dmp import DMP, demo_derivatives, fit_weights, minimum_jerk, target_forcing
+from .core.gauss_newton import local_optimum
+from .core.landmark import log3
+from .core.learner import Space, policy_phi
 from .core.optimum import optimum
 from .core.problem import Learned, Problem, Targets
 from .errors import ConfigError, TaskError
+from .problems import joint_space_twin, make_dmp, points_of, problem_of, scale_of
 from .reach import Reach, check_vias
 from .result import (
     BasisTrial,
     Cost,
     Errors,
     HistoryEntry,
+    JointSpacePlan,
     LearnedBasis,
     Optimality,
     Result,
     ViaError,
     ViaPoint,
 )
+from .taskfile import planner_record, task_record
 from .tasks import Task
 
 Solver = Literal["pi2", "exact"]
@@ -81,49 +86,6 @@ METHODS = {
 LEARNING = tuple(name for name, m in METHODS.items() if m.solver == "pi2")
 
 
-#: With an end at rest held exactly (`rest`), τ_x is at least this many steps: the spring's Euler
-#: step then damps at most a quarter of the velocity (c·dt = α_x dt / τ_x ≤ 0.25); at c·dt = 1
-#: (τ_x = T/4 on a 100-step grid) it damps all of it, q̇_N follows from q_N and the two end
-#: constraints are one.
-REST_TAU_STEPS = 100
-
-
-def make_dmp(kind: str, task: Task, config: Config) -> DMP:
-    """The DMP for a task: phase time base τ = duration, transformation τ_x = duration / 4 (with
-    an exact end at rest, at least REST_TAU_STEPS steps), the config's gating and goal system."""
-    tau_x = config.tau_x or task.duration / 4
-    if config.tau_x is None and config.rest:
-        tau_x = max(tau_x, REST_TAU_STEPS * task.dt)
-    return DMP(
-        kind,
-        task.duration,
-        task.dt,
-        tau=config.tau or task.duration,
-        tau_x=tau_x,
-        alpha_x=config.alpha_x,
-        rho=config.rho,
-        alpha_h=config.alpha_h,
-        gating_kind=config.gating,
-        hold=config.hold,
-        ramp=config.ramp,
-        goal_system=config.goal_system,
-        alpha_s=config.alpha_s,
-    )
-
-
-def make_cost(task: Task, config: Config) -> cost_mod.Cost:
-    """The cost of the config's weights (`weight_NAME`), its vias and end exact where asked."""
-    weights = {name: getattr(config, f"weight_{name}") for name in TERM_NAMES}
-    if not task.vias:  # nothing to price
-        weights["via"] = 0.0
-    exact = set()
-    if config.vias == "exact" and task.vias:
-        exact.add("via")
-    if config.rest:
-        exact.add("terminal")
-    return cost_mod.of_weights(weights, exact)
-
-
 def plan(
     task: Task,
     method: str = "alts",
@@ -164,25 +126,42 @@ def plan(
         dmp = make_dmp(m.kind, task, config)
         checks.check_grid(task, dmp)
         problem = problem_of(task, config, dmp)
+        # a task in task space: its joint-space twin (the landmarks' IK), start and comparison
+        twin = None if problem.cost.quadratic else problem_of(joint_space_twin(task), config, dmp)
         warnings = _unreachable_vias(task, problem.scale)
         basis = dmp.initial_basis(task.n_joints, config.basis)
         # before any learning: vias the basis cannot reach; the optimum serves the certificate
-        reach = check_vias(task, dmp, problem, basis, checks.tolerance(via_tolerance)[0])
+        tol = checks.tolerance(via_tolerance)[0]
+        stuck = np.flatnonzero(problem.scale == 0)  # no forcing: `_unreachable_vias` says why
+        said = frozenset(
+            k for k, v in enumerate(task.vias) if np.any(np.abs(v.q - task.start)[stuck] > 1e-9)
+        )
+        reach = check_vias(task, dmp, twin or problem, basis, tol, points_of(task), said)
         warnings += reach.warnings
         demo_q, w = _imitate(dmp, task, basis, demo, config)
+        if twin is not None and m.solver != "exact":
+            # in task space the learners adapt the joint-space plan of the same task (the
+            # landmarks' IK, solved exactly): what they learn is the redundancy of the landmark
+            w = reach.optimum.w
         rng = np.random.default_rng(seed)
         if m.solver == "exact":
-            out = exact.solve(
-                dmp, problem, basis, w, config, rng, m.basis_learning, known=reach.optimum
-            )
+            known = reach.optimum if twin is None else local_reference(dmp, basis, problem, twin)
+            out = exact.solve(dmp, problem, basis, w, config, rng, m.basis_learning, known=known)
         else:
             tick = None if progress is None else lambda u: progress(u, config.updates)
             out = learn(dmp, problem, basis, w, config, rng, m.dual, m.basis_learning, tick)
         plan_s = time.perf_counter() - t0
         fin = out.final
         checks.check_trajectory(task, fin.q[0].T, fin.qd[0].T, fin.qdd[0].T)
-        optimality = certificate(dmp, problem, out, reach)  # timed apart: not in plan_s
+        # timed apart: not in plan_s
+        optimality = certificate(dmp, problem, out, reach if twin is None else None, twin)
+        twin_plan = None if twin is None else _twin_plan(dmp, basis, twin, reach.optimum, fin)
     res = _result(task, method, seed, config, dmp, out, demo_q, plan_s, warnings, optimality)
+    res.joint_space = twin_plan
+    checks_given = {"acceleration_limit": acceleration_limit, "velocity_limit": velocity_limit}
+    res.task = task_record(task) | planner_record(method, seed, res.config, checks_given)
+    if via_tolerance != checks.VIA_TOLERANCE:
+        res.task["checks"]["via_tolerance"] = [float(x) for x in via_tolerance]
     res.limits, res.ok, unsafe = checks.verdict(
         task,
         res.t,
@@ -205,26 +184,38 @@ def _seed(seed: object) -> int:
     return int(seed)
 
 
-def certificate(dmp: DMP, problem: Problem, out: Learned, reach: Reach | None = None):
-    """How good a learned policy is: its cost against J* of its final basis (`core.optimum`)
-    and that against the any-trajectory bound (`core.bound`), both with the basis's basis term,
-    so that cost ≥ optimum ≥ bound compare like with like; and how smooth it is: its Σ q̈²
-    against the rest-to-rest minimum through the same points (`core.bound.rest_to_rest`).
-    What the via check before planning computed (`reach`) is reused."""
+def certificate(
+    dmp: DMP,
+    problem: Problem,
+    out: Learned,
+    reach: Reach | None = None,
+    twin: Problem | None = None,
+    points: Targets | None = None,
+):
+    """How good a learned policy is: its cost against J* of its final basis (`core.optimum`;
+    where the cost is not quadratic, a local optimum by Gauss–Newton from the joint-space
+    twin's optimum) and that against the any-trajectory bound (`core.bound`), both with the
+    basis's basis term, so that cost ≥ optimum ≥ bound compare like with like; and how smooth
+    it is: its Σ q̈² against the rest-to-rest minimum through the same points (the landmarks'
+    IK in task space; `core.bound.rest_to_rest`). What the via check computed is reused."""
     t0 = time.perf_counter()
     opt = out.optimum  # the exact methods solved it
     if opt is None and reach is not None and reach.basis is out.basis:
         opt = reach.optimum  # the learner kept its basis: J* was solved before it started
     if opt is None:
-        opt = optimum(dmp, out.basis, problem)
+        opt = (
+            optimum(dmp, out.basis, problem)
+            if twin is None
+            else local_reference(dmp, out.basis, problem, twin)
+        )
     basis_term = opt.terms.get("basis", 0.0)
     lower = bound(dmp, problem).total + basis_term
     cost = float(out.final.total[0])
-    smooth = (
-        reach.smooth
-        if reach is not None
-        else rest_to_rest(problem.x0, problem.targets, dmp.n_steps, dmp.dt)
-    )
+    if reach is not None:
+        smooth = reach.smooth
+    else:
+        points = points or (twin or problem).targets
+        smooth = rest_to_rest(problem.x0, points, dmp.n_steps, dmp.dt)
     qdd = out.final.qdd[0, :, : dmp.n_steps]
     acceleration = float(np.einsum("dt,dt->", qdd, qdd))
     return Optimality(
@@ -238,7 +229,31 @@ def certificate(dmp: DMP, problem: Problem, out: Learned, reach: Reach | None = 
         acceleration=acceleration,
         smooth_bound=smooth.terms["acceleration"],
         smoothness=_ratio(acceleration, smooth.terms["acceleration"]),
+        kind=opt.kind,
+        gradient_norm=opt.gradient_norm,
     )
+
+
+def local_reference(dmp: DMP, basis, problem: Problem, twin: Problem):
+    """The reference of a cost that is not quadratic (task-space landmarks): its local optimum
+    by Gauss–Newton from the optimum of its joint-space twin on the same basis."""
+    return local_optimum(dmp, basis, problem, optimum(dmp, basis, twin).w)
+
+
+def _twin_plan(dmp: DMP, basis, twin: Problem, opt, fin) -> JointSpacePlan:
+    """The joint-space plan of a task-space task (its twin's optimum on the initial basis) beside
+    the plan: Σ q̈² and joint travel Σ_d ∫ |q̇_d| dt of each, and the twin's cost."""
+    opt = opt if opt is not None else optimum(dmp, basis, twin)
+    space = Space.of(dmp, basis, dual=False)
+    roll = evaluate(dmp, space, twin, policy_phi(space, opt.w))
+
+    def acc(r) -> float:
+        return float((r.qdd[0, :, : dmp.n_steps] ** 2).sum())
+
+    def travel(r) -> float:
+        return float(np.abs(np.diff(r.q[0], axis=-1)).sum())
+
+    return JointSpacePlan(opt.total, acc(roll), travel(roll), acc(fin), travel(fin))
 
 
 def _ratio(acceleration: float, least: float) -> float | None:
@@ -247,19 +262,6 @@ def _ratio(acceleration: float, least: float) -> float | None:
     if least > 1e-12:
         return acceleration / least
     return 1.0 if acceleration <= 1e-12 else None
-
-
-def problem_of(task: Task, config: Config, dmp: DMP) -> Problem:
-    """The task as the core sees it: start, goal, via targets on the grid, forcing scale, the
-    cost and the goal system's drive."""
-    x0, g = np.asarray(task.start, float), np.asarray(task.goal, float)
-    targets = Targets(
-        g,
-        np.array(task.via_steps, dtype=int),
-        np.array([v.q for v in task.vias]).reshape(-1, len(g)),
-    )
-    cost = make_cost(task, config)
-    return Problem(x0, targets, _scale(x0, g, config), cost, dmp.goal_forcing(x0, g))
 
 
 def _result(task, method, seed, config, dmp, out, demo_q, plan_s, warnings, optimality) -> Result:
@@ -282,7 +284,7 @@ def _result(task, method, seed, config, dmp, out, demo_q, plan_s, warnings, opti
         qdd=fin.qdd[0].T,
         start=np.asarray(task.start, float),
         goal=np.asarray(task.goal, float),
-        vias=[ViaPoint(v.t, np.asarray(v.q), v.position) for v in task.vias],
+        vias=[ViaPoint(v.t, np.asarray(v.q), v.position, v.rotation, v.space) for v in task.vias],
         ee_path=ee,
         cost=Cost(
             float(fin.total[0]),
@@ -309,11 +311,6 @@ def _result(task, method, seed, config, dmp, out, demo_q, plan_s, warnings, opti
         urdf_sha256=task.robot.urdf_sha256,
         best_update=out.best_update,
     )
-
-
-def _scale(x0: np.ndarray, g: np.ndarray, config: Config) -> np.ndarray:
-    """The forcing scale per joint: (g − x0) as in the paper, or 1 without goal scaling."""
-    return g - x0 if config.goal_scaling else np.ones_like(g)
 
 
 def _unreachable_vias(task: Task, scale: np.ndarray) -> list[str]:
@@ -352,7 +349,7 @@ def _imitate(dmp: DMP, task: Task, basis, demo, config: Config):
     drive = dmp.goal_forcing(x0_d, g_d)  # what the goal system drives: the rest is forcing
     if drive is not None:
         f = f - drive
-    w = fit_weights(dmp.rows(basis), f, _scale(x0_d, g_d, config), config.ridge)
+    w = fit_weights(dmp.rows(basis), f, scale_of(x0_d, g_d, config), config.ridge)
     return q, w
 
 
@@ -362,7 +359,11 @@ def _errors(task: Task, q: np.ndarray, qd: np.ndarray, ee: np.ndarray) -> Errors
     for v, m in zip(task.vias, task.via_steps, strict=True):
         target = task.via_position(v)
         mm = float(1e3 * np.linalg.norm(ee[m] - np.asarray(target)))
-        vias.append(ViaError(v.t, float(np.abs(q[m] - v.q).max()), mm))
+        deg = None
+        if v.rotation is not None:
+            rot = task.robot.fk(task.full_q(q[m])).rotation
+            deg = float(np.degrees(np.linalg.norm(log3(v.rotation.T @ rot))))
+        vias.append(ViaError(v.t, float(np.abs(q[m] - v.q).max()), mm, deg, v.space))
     goal_xyz = task.robot.position(task.full_q(task.goal))
     return Errors(
         tuple(vias),

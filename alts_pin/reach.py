@@ -36,14 +36,27 @@ class Reach:
     warnings: list[str]
 
 
-def check_vias(task: Task, dmp: DMP, problem: Problem, basis, tol_rad: float) -> Reach:
-    """Refuse vias in the held ends; warn of vias the basis misses or reaches only roughly."""
+def check_vias(
+    task: Task,
+    dmp: DMP,
+    problem: Problem,
+    basis,
+    tol_rad: float,
+    points: Targets,
+    said: frozenset[int] = frozenset(),
+) -> Reach:
+    """Refuse vias in the held ends; warn of vias the basis misses or reaches only roughly.
+    `problem` is the task's (its joint-space twin's where it has landmarks); `points` every
+    via's joint values, for the rest-to-rest bound through them; `said` the vias whose miss
+    the caller has explained already (a joint without forcing)."""
     _held_ends(task, dmp)
     opt = optimum(dmp, basis, problem) if problem.cost.quadratic else None
-    smooth = rest_to_rest(problem.x0, problem.targets, dmp.n_steps, dmp.dt)
+    smooth = rest_to_rest(problem.x0, points, dmp.n_steps, dmp.dt)
     warnings = []
     if opt is not None and task.vias:
         for k in np.flatnonzero(_bad(dmp, basis, problem, opt, smooth, tol_rad)):
+            if int(k) in said:
+                continue
             warnings.append(_warning(task, dmp, basis, problem, int(k), tol_rad))
     return Reach(basis, opt, smooth, warnings)
 
@@ -77,8 +90,8 @@ def _bad(dmp, basis, problem, opt, smooth, tol_rad) -> np.ndarray:
 def _roughness(problem: Problem, opt: Optimum, smooth: Bound) -> float:
     """Σ q̈² of the optimum over the rest-to-rest minimum's (0 without an acceleration term)."""
     w_acc = problem.cost.weight("acceleration")
-    if w_acc <= 0 or "acceleration" not in opt.terms:
-        return 0.0
+    if w_acc <= 0 or "acceleration" not in opt.terms or smooth.terms["acceleration"] <= 1e-12:
+        return 0.0  # (no motion asked: nothing to be rough about)
     return 2.0 * opt.terms["acceleration"] / w_acc / smooth.terms["acceleration"]
 
 

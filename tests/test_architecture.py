@@ -15,6 +15,7 @@ FLOORS = {
         ("files", "robot", "urdf", "urdfgen", "tasks", "demo", "limits", "result", "export"), 2
     ),
     **dict.fromkeys(("ik", "chains", "description", "reach", "urdfdoc", "meshes", "arguments"), 2),
+    **dict.fromkeys(("problems", "landmarks", "taskfile"), 2),
     **dict.fromkeys(("obstacles", "capsules", "kinematics", "distance", "pairs", "proximity"), 2),
     **dict.fromkeys(("clearance", "collision", "collision_scene", "collision_report"), 2),
     **dict.fromkeys(("checks", "planner"), 2),

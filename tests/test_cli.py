@@ -163,7 +163,7 @@ def test_help_exits_zero(capfd):
         ),
         (["plan", "--urdf", "scara", "--start", "0,0,0,0"], r"needs both --start and --goal", 2),
         (["plan", "--urdf", "scara", "--task", "three-via"], r"invalid choice", 2),
-        (["plan"], r"required: --urdf", 2),
+        (["plan"], r"plan needs --urdf NAME|PATH \(or --task-file\)", 2),
         (["fly"], r"invalid choice", 2),
         ([], r"choose a command", 2),
     ],

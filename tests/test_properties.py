@@ -78,7 +78,15 @@ def test_a_result_survives_its_json_file(n, d, seed, warnings):
         start=rng.normal(size=d).tolist(),
         goal=rng.normal(size=d).tolist(),
         ee_path=rng.normal(size=(n, 3)).tolist(),
-        vias=[{"t": 0.5, "q": rng.normal(size=d).tolist(), "position": None}],
+        vias=[
+            {
+                "t": 0.5,
+                "q": rng.normal(size=d).tolist(),
+                "position": None,
+                "rotation": None,
+                "space": "joint",
+            }
+        ],
         basis={"centers": rng.random((d, 3)).tolist(), "widths": rng.random((d, 3)).tolist()},
         bases=[],
         warnings=warnings,

@@ -47,7 +47,12 @@ def test_the_strict_example_fails_as_shown(tmp_path, monkeypatch, capsys):
     assert shown, "the README's --strict example"
     monkeypatch.chdir(tmp_path)
     assert main(shlex.split(shown.group(1))[1:]) == int(shown.group(3))
-    assert capsys.readouterr().err.strip() == shown.group(2).strip()
+    got = capsys.readouterr()
+    lines = shown.group(2).strip().splitlines()
+    said = [x for x in lines if x.startswith("alts-pin: ")]  # stderr's; the rest ends stdout
+    printed = [x for x in lines if not x.startswith("alts-pin: ")]
+    assert got.err.strip().splitlines() == said
+    assert got.out.strip().splitlines()[-len(printed) :] == printed
 
 
 def test_the_python_example_runs(tmp_path, monkeypatch, capsys):

@@ -38,13 +38,13 @@ def test_json_round_trip_keeps_every_value_and_the_layout(result, tmp_path):
         "robot", "frame", "joint_names", "method", "seed", "config", "dt", "duration", "t", "q",
         "qd", "qdd", "start", "goal", "vias", "ee_path", "cost", "errors", "history", "basis",
         "bases", "demo", "q_initial", "rollouts", "timing", "versions", "urdf", "warnings",
-        "optimality", "limits", "ok", "urdf_sha256", "best_update",
+        "optimality", "limits", "ok", "urdf_sha256", "best_update", "joint_space", "task",
     ]  # fmt: skip
     assert isinstance(raw["ok"], bool) and raw["limits"]["joints"][0]["joint"] == "q1"
     assert list(raw["cost"]) == ["total", "terms", "initial"]
     assert list(raw["optimality"]) == [
         "optimum", "basis_term", "bound", "optimizer_gap", "basis_gap", "via_error", "seconds",
-        "acceleration", "smooth_bound", "smoothness",
+        "acceleration", "smooth_bound", "smoothness", "kind", "gradient_norm",
     ]  # fmt: skip
     assert list(raw["history"][0]) == ["update", "cost", "rollouts", "basis_changed", "basis_event"]
     assert list(raw["bases"][0]) == [

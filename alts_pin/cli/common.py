@@ -98,7 +98,11 @@ def print_result(r: Result) -> None:
         if r.optimality.smooth_bound is not None:
             print(smoothness_line(r))
     for v in r.errors.vias:
-        print(f"via at {v.t:.2f} s: {v.joint_rad:.2e} rad, {v.cartesian_mm:.3f} mm")
+        if v.space == "task":  # a landmark: the frame's error is what counts
+            turn = "" if v.orientation_deg is None else f", {v.orientation_deg:.3f}°"
+            print(f"via at {v.t:.2f} s (task space): {v.cartesian_mm:.3f} mm{turn}")
+        else:
+            print(f"via at {v.t:.2f} s: {v.joint_rad:.2e} rad, {v.cartesian_mm:.3f} mm")
     e = r.errors
     print(f"goal: {e.goal_rad:.2e} rad, |qd| {e.goal_velocity:.2e} rad/s, {e.goal_mm:.3f} mm")
     print(f"verdict: {summary(r)}")
@@ -144,12 +148,16 @@ def certificate_line(r: Result, method: Method | None) -> str:
     """The certificate in words: the cost against J* of its basis, that against any DMP."""
     o = r.optimality
     basis = f"that basis is within {percent(o.basis_gap)} of any DMP trajectory"
+    what = "the optimum of its basis"
+    if o.kind == "local":  # a cost that is not quadratic in w: no exact minimum to name
+        grad = "" if o.gradient_norm is None else f", |∇J| {o.gradient_norm:.1e}"
+        what = f"a local optimum of its basis (Gauss–Newton{grad})"
     if method is not None and method.solver == "exact":
-        return f"cost {_num(r.cost.total)} = the optimum of its basis; {basis}"
+        return f"cost {_num(r.cost.total)} = {what}; {basis}"
     exact = _exact_twin(method)
     how = f"--method {exact.name} reaches it" if exact else "its exact weights reach it"
     ratio = f"{1 + o.optimizer_gap:.2f}×"
-    optimum = f"the optimum of its basis ({_num(o.optimum)}; {how})"
+    optimum = f"{what} ({_num(o.optimum)}; {how})"
     return f"cost {_num(r.cost.total)} = {ratio} {optimum}; {basis}"
 
 
@@ -157,9 +165,12 @@ def smoothness_line(r: Result) -> str:
     """The smoothness certificate in words: Σ q̈² against the rest-to-rest minimum."""
     o = r.optimality
     ratio = "" if o.smoothness is None else f" = {o.smoothness:.2f}×"
+    points = "the same points"
+    if any(v.space == "task" for v in r.errors.vias):  # the plan may pass a landmark elsewhere
+        points = "the landmarks' IK"
     return (
-        f"smoothness: Σq̈² {_num(o.acceleration)}{ratio} the rest-to-rest minimum through the "
-        f"same points ({_num(o.smooth_bound)})"
+        f"smoothness: Σq̈² {_num(o.acceleration)}{ratio} the rest-to-rest minimum through "
+        f"{points} ({_num(o.smooth_bound)})"
     )
 
 

@@ -5,15 +5,18 @@ from __future__ import annotations
 import argparse
 import contextlib
 import sys
+from dataclasses import replace
 
 import numpy as np
 
 from .. import demo as demo_mod
 from ..chains import held_notes
+from ..checks import VIA_TOLERANCE
 from ..core.config import PROFILES, Config
 from ..paper.grid import TASKS
 from ..paper.presets import DEFAULT_VIA_TIME, paper_task
 from ..planner import METHODS, plan
+from ..taskfile import TaskFile, read_task_file
 from ..tasks import Task, make_task, via_pairs
 from ..urdf import load_robot
 from .base import UsageError
@@ -41,7 +44,16 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
             "planned joints, or 3 numbers = a Cartesian position (m, world frame) solved by IK."
         ),
     )
-    pl.add_argument("--urdf", required=True, metavar="NAME|PATH", help="robot name or URDF file")
+    pl.add_argument(
+        "--task-file",
+        metavar="TOML|JSON",
+        help="a whole task (robot, points, weights, method, options) in TOML, or the task a "
+        "result of plan --json recorded: planned again; the options given here override it "
+        "(docs/robots.md)",
+    )
+    pl.add_argument(
+        "--urdf", metavar="NAME|PATH", help="robot name or URDF file (required without --task-file)"
+    )
     pl.add_argument("--frame", help="end-effector frame (default: the robot's)")
     add_package_dir(pl)
     pl.add_argument(
@@ -64,7 +76,14 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
         action="append",
         default=[],
         metavar="VALUES",
-        help="via point (repeatable, one per --via time; one point may serve every time)",
+        help="via point (repeatable, one per --via time; one point may serve every time): "
+        "joint values, a position x,y,z (m) or a pose x,y,z,roll,pitch,yaw (rad, R = Rz·Ry·Rx)",
+    )
+    pl.add_argument(
+        "--space",
+        choices=("joint", "task"),
+        help="where a via is scored: joint (default, the paper's: the joint values of its IK) "
+        "or task (the frame's position, and orientation for a pose, by FK in the loop)",
     )
     pl.add_argument(
         "--joints",
@@ -77,9 +96,9 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
         action="store_true",
         help="read 3-value points as Cartesian even when 3 joints are planned",
     )
-    pl.add_argument("--duration", type=float, default=5.0, help="seconds (default 5)")
-    pl.add_argument("--dt", type=float, default=0.01, help="time step in s (default 0.01)")
-    pl.add_argument("--ik-seed", type=int, default=0, help="seed of the IK restarts (default 0)")
+    pl.add_argument("--duration", type=float, help="seconds (default 5)")
+    pl.add_argument("--dt", type=float, help="time step in s (default 0.01)")
+    pl.add_argument("--ik-seed", type=int, help="seed of the IK restarts (default 0)")
     pl.add_argument(
         "--ik-from",
         metavar="VALUES",
@@ -93,8 +112,8 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
 
 def _add_planner_options(pl: argparse.ArgumentParser) -> None:
     g = pl.add_argument_group("planner")
-    g.add_argument("--method", choices=tuple(METHODS), default="alts", help="default: alts")
-    g.add_argument("--seed", type=int, default=0, help="seed of every random draw (default 0)")
+    g.add_argument("--method", choices=tuple(METHODS), help="default: alts")
+    g.add_argument("--seed", type=int, help="seed of every random draw (default 0)")
     g.add_argument(
         "--profile",
         choices=tuple(PROFILES),
@@ -154,7 +173,6 @@ def _add_planner_options(pl: argparse.ArgumentParser) -> None:
     s.add_argument(
         "--via-tolerance",
         metavar="RAD,MM",
-        default="1e-3,1",
         help="a via counts as passed within this joint and Cartesian error (default 1e-3,1)",
     )
     add_output_options(pl.add_argument_group("outputs"))
@@ -167,13 +185,17 @@ def run(args: argparse.Namespace) -> int:
 
 
 def _run(args: argparse.Namespace, data: object) -> int:
-    task = _resolve_task(args)
+    file = read_task_file(args.task_file) if args.task_file else None
+    task = _resolve_task(args, file)
     _print_task(task)
     if args.task_only:
         return 0
     if args.html or args.view:  # the meshes load (or fail, named) before the plan is made
         check_view(task.robot, task.n_steps, task.dt)
-    options = planner_options(args)
+    given = planner_options(args)
+    # the command line's --profile replaces the file's profile and options; the rest add to them
+    options = given if file is None or "profile" in given else file.options() | given
+    checks = {} if file is None else file.checks
     demo = None
     if args.demo:
         demo = demo_mod.read_csv(
@@ -184,15 +206,26 @@ def _run(args: argparse.Namespace, data: object) -> int:
         )
         if demo.note:
             print(f"demonstration: {demo.note}")
+    tolerance = (
+        checks.get("via_tolerance", VIA_TOLERANCE)
+        if args.via_tolerance is None
+        else _parse_values(args.via_tolerance, "--via-tolerance")
+    )
     with _progress_bar(args.progress or sys.stderr.isatty()) as progress:
         result = plan(
             task,
-            args.method,
-            seed=args.seed,
+            _first(args.method, file and file.method, "alts"),
+            seed=_first(args.seed, file and file.seed, 0),
             demo=demo,
-            acceleration_limit=_optional_values(args.acceleration_limit, "--acceleration-limit"),
-            velocity_limit=_optional_values(args.velocity_limit, "--velocity-limit"),
-            via_tolerance=tuple(_parse_values(args.via_tolerance, "--via-tolerance")),
+            acceleration_limit=_first(
+                _optional_values(args.acceleration_limit, "--acceleration-limit"),
+                checks.get("acceleration_limit"),
+            ),
+            velocity_limit=_first(
+                _optional_values(args.velocity_limit, "--velocity-limit"),
+                checks.get("velocity_limit"),
+            ),
+            via_tolerance=tuple(float(x) for x in tolerance),
             progress=progress,
             **options,
         )
@@ -200,6 +233,11 @@ def _run(args: argparse.Namespace, data: object) -> int:
     write_outputs(result, task, args, data)
     code = view(result, args, task.robot)
     return say_verdict(result, args.strict) or code
+
+
+def _first(*values: object) -> object:
+    """The first value that is not None: the command line's, the task file's, the default."""
+    return next((v for v in values if v is not None), None)
 
 
 @contextlib.contextmanager
@@ -248,39 +286,93 @@ def _parse_values(text: str, option: str) -> np.ndarray:
     return np.asarray(values)
 
 
-def _resolve_task(args: argparse.Namespace) -> Task:
-    """The task the `plan` arguments describe: the paper's preset when no point is given (the
-    library refuses robots and grids it has no preset for), else the user's points."""
-    robot = load_robot(args.urdf, frame=args.frame, package_dirs=args.package_dir)
-    if args.ik_seed < 0:
+def _resolve_task(args: argparse.Namespace, file: TaskFile | None = None) -> Task:
+    """The task the `plan` arguments describe: a task file's (the arguments given override it),
+    the paper's preset when no point is given (the library refuses robots and grids it has no
+    preset for), else the user's points."""
+    if args.ik_seed is not None and args.ik_seed < 0:
         raise UsageError(f"--ik-seed: expected a whole number >= 0, got {args.ik_seed}")
-    rng = np.random.default_rng(args.ik_seed)
+    if file is not None:
+        if args.task != "one-via":
+            raise UsageError("--task applies to the paper's tasks, not with --task-file")
+        return TaskFile(_overridden(file.spec, args), file.where).task()
+    if args.urdf is None:
+        raise UsageError("plan needs --urdf NAME|PATH (or --task-file)")
+    robot = load_robot(args.urdf, frame=args.frame, package_dirs=args.package_dir)
+    rng = np.random.default_rng(_first(args.ik_seed, 0))
+    duration, dt = _first(args.duration, 5.0), _first(args.dt, 0.01)
     if args.start is None and args.goal is None and not args.via_point:
         if args.joints or args.cartesian or args.ik_from:
             raise UsageError("--joints, --cartesian and --ik-from apply only with --start/--goal")
         two_via = args.task == "two-via"
-        return paper_task(robot, args.via, two_via, rng, duration=args.duration, dt=args.dt)
+        task = paper_task(robot, args.via, two_via, rng, duration=duration, dt=dt)
+        if args.space is None:
+            return task
+        return replace(task, vias=tuple(replace(v, space=args.space) for v in task.vias))
     if args.task != "one-via":
         raise UsageError("--task applies to the paper's tasks, not with --start/--goal")
     seed = None if args.ik_from is None else _parse_values(args.ik_from, "--ik-from")
     if args.start is None or args.goal is None:
         raise UsageError("a custom task needs both --start and --goal")
     points = [_parse_values(v, "--via-point") for v in args.via_point]
-    joints = None if args.joints is None else [j.strip() for j in args.joints.split(",")]
-    if joints is not None and not all(joints):
-        raise UsageError(f"--joints: expected comma-separated joint names, got {args.joints!r}")
     return make_task(
         robot,
         _parse_values(args.start, "--start"),
         _parse_values(args.goal, "--goal"),
         via_pairs(args.via or [], points, default_time=DEFAULT_VIA_TIME),
-        joints=joints,
-        duration=args.duration,
-        dt=args.dt,
+        joints=_joint_names(args.joints),
+        duration=duration,
+        dt=dt,
         rng=rng,
         cartesian=True if args.cartesian else None,
         seed=seed,
+        space=args.space or "joint",
     )
+
+
+def _joint_names(text: str | None) -> list[str] | None:
+    joints = None if text is None else [j.strip() for j in text.split(",")]
+    if joints is not None and not all(joints):
+        raise UsageError(f"--joints: expected comma-separated joint names, got {text!r}")
+    return joints
+
+
+def _overridden(spec: dict, args: argparse.Namespace) -> dict:
+    """A task file's dict with what the command line gives instead."""
+    spec = dict(spec)
+    given = {
+        "robot": args.urdf,
+        "frame": args.frame,
+        "joints": _joint_names(args.joints),
+        "duration": args.duration,
+        "dt": args.dt,
+        "space": args.space,
+        "ik_seed": args.ik_seed,
+        "cartesian": True if args.cartesian else None,
+    }
+    for key in ("start", "goal", "ik_from"):
+        text = getattr(args, key)
+        if text is not None:
+            given[key] = [float(x) for x in _parse_values(text, f"--{key.replace('_', '-')}")]
+    if args.package_dir:
+        given["package_dirs"] = [*spec.get("package_dirs", []), *args.package_dir]
+    if args.via_point:  # the command line's vias replace the file's
+        points = [_parse_values(v, "--via-point") for v in args.via_point]
+        pairs = via_pairs(args.via or [], points, default_time=DEFAULT_VIA_TIME)
+        given["via"] = [{"t": t, "point": [float(x) for x in p]} for t, p in pairs]
+    elif args.via:  # new times for the file's vias: one time each, or one via at every time
+        old = spec.get("via", [])
+        if len(old) not in (1, len(args.via)):
+            raise UsageError(
+                f"--via: {len(args.via)} time(s) for the task file's {len(old)} via(s): give one "
+                "time per via, or --via-point too"
+            )
+        old = old * len(args.via) if len(old) == 1 else old
+        given["via"] = [{**v, "t": t} for v, t in zip(old, args.via, strict=True)]
+    spec.update({k: v for k, v in given.items() if v is not None})
+    if args.space is not None:  # every via in the space asked for
+        spec["via"] = [{**v, "space": args.space} for v in spec.get("via", [])]
+    return spec
 
 
 def _print_task(task: Task) -> None:

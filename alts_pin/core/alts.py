@@ -19,13 +19,14 @@ from . import cost as cost_mod
 from .basis import Basis, uniform_width
 from .config import Config
 from .dmp import DMP, fit_weights
-from .learner import Branch, Pool, Space, policy_phi, step
+from .learner import Branch, Pool, Space, policy_phi, relinearised, step
 from .problem import BasisTrial, Learned, Problem, Rollouts, Signals, Update
 from .response import Response
 
 BasisLearning = Literal["none", "restart", "gmm"]
 SETTLED = 0.01  # the policy is within 1 % of its branch's best: it has converged (stall rule)
 _POINTS = 800  # at most this many (s, a_f) points per joint go into k-means and EM-GMM
+RELINEARISE = 25  # a coupled cost's exploration is shaped anew every this many updates
 
 __all__ = ["BasisLearning", "evaluate", "learn", "learn_basis", "policy_phi"]
 
@@ -64,7 +65,7 @@ def learn(
     dual = dual and config.learner == "pi2"
     space = Space.of(dmp, basis, dual)
     run = _Run(dmp, problem, config, rng, progress)
-    resp = Response.of(dmp, space, problem, run.window, run.shaped)
+    resp = Response.of(dmp, space, problem, run.window, run.shaped, at=w)
     w = resp.project(w)  # the LfD policy on the constraints (none: itself)
     first = evaluate(dmp, space, problem, policy_phi(space, w))
     run.out = Learned(basis, w, first, first)
@@ -82,7 +83,7 @@ def learn(
             run.record(b)
             continue
         b.stalls, alternations = 0, alternations + 1
-        elites = b.pool.phi[order[: config.elites]]
+        elites = b.pool.phis(b.space, order[: config.elites])
         trial, resp_new, w_new, refit = _try_basis(run, b, elites, basis_learning, dual)
         b.pool = _reused(b.pool, order, config)
         b = run.contest(b, trial, resp_new, w_new, float(refit.total[0]), basis_learning)
@@ -130,10 +131,12 @@ class _Run:
         if self.progress is not None:
             self.progress(self.u)
         anneal = c.anneal ** (self.u / max(c.updates - 1, 1))  # geometric
+        if b.resp.coupled and self.u and self.u % RELINEARISE == 0:
+            b = relinearised(b, c)
         before = self._judged(b)
         b, n_new = step(b, c, self.rng, anneal)
         self.u, self.n_rollouts = self.u + 1, self.n_rollouts + n_new
-        self.best = _better(self.best, b.pool, b.gw, b.J)
+        self.best = _better(self.best, b.pool, b.gw, b.J, b.space)
         self._offer(b.J, b.space, b.w)
         # a stall: the cost the learner answers with fell by less than `stall` (relative); with
         # `best`, only while the policy is at that answer (within SETTLED): a policy that wanders
@@ -208,20 +211,24 @@ def _try_basis(run: _Run, b: Branch, elites, basis_learning, dual):
     else:
         basis = space.basis
     trial = space if basis is space.basis else Space.of(dmp, basis, dual)
-    resp = b.resp if trial is space else Response.of(dmp, trial, problem, run.window, run.shaped)
     f = dmp.forcing(run.best[0][0], problem.scale)
-    w = resp.project(fit_weights(trial.rows, f, problem.scale, config.ridge))
+    w = fit_weights(trial.rows, f, problem.scale, config.ridge)
+    if trial is space:
+        resp = b.resp
+    else:
+        resp = Response.of(dmp, trial, problem, run.window, run.shaped, at=w)
+    w = resp.project(w)
     return trial, resp, w, evaluate(dmp, trial, problem, policy_phi(trial, w))
 
 
-def _better(best: tuple, pool: Pool | None, gw: np.ndarray, J: float) -> tuple:
+def _better(best: tuple, pool: Pool | None, gw: np.ndarray, J: float, space=None) -> tuple:
     """(φ (1, D, N+1), cost) of the lowest-cost single rollout among the best so far, a pool
-    and the policy (φ = gw, cost J)."""
+    (its rollouts on `space`) and the policy (φ = gw, cost J)."""
     phi, cost = best
     if pool is not None:
         i = int(np.argmin(pool.total))
         if pool.total[i] < cost:
-            phi, cost = pool.phi[i : i + 1], float(pool.total[i])
+            phi, cost = pool.phis(space, slice(i, i + 1)), float(pool.total[i])
     if J < cost:
         phi, cost = gw[None], J
     return phi, cost

@@ -47,6 +47,8 @@ class Config:
     best: bool = True  # the answer is the lowest-cost noiseless policy seen (else the last)
     race: int = 10  # ALTS: updates each basis runs before the better is kept; 0: the refit decides
     shape: bool = True  # the episodic learner explores ∝ the inverse of the cost's quadratic part
+    step_control: bool = True  # the exploration's step size follows the 1/5 success rule
+    spread: float = 0.1  # shaped: a sample adds this × the policy's cost on average (not noise)
     # The formulation (docs/algorithm.md §2, §13). The default plans rest to rest: the forcing
     # is gated by a ramp closed for `hold` s at each end and open after `ramp` s more, the goal
     # moves from x0 to g as a minimum-jerk goal system, the vias are met exactly and the plan ends
@@ -65,6 +67,10 @@ class Config:
     weight_via: float = 1e10  # w Σ (q_m − v)² of soft vias, eq. (31)'s 1e10
     weight_terminal: float = 1e3  # w (q̇_N² + (q_N − g)²) of a soft end, eq. (31)'s 1e3
     weight_basis: float = 0.1  # w Σ |G_t|², eq. (31)'s basis term (a constant of the basis)
+    # task-space vias (landmarks): per m² and per rad²; None: weight_via in units consistent
+    # with a joint via's (docs/algorithm.md §14)
+    weight_landmark: float | None = None
+    weight_orientation: float | None = None
 
     def __post_init__(self):
         for f in fields(self):
@@ -141,6 +147,7 @@ class Config:
 #: (g − x0) scaling, and eq. (31) with its soft vias and terminal state.
 EQ31 = {
     "alpha_s": None,
+    "step_control": False,
     "shape": False,
     "gating": "sigmoid",
     "hold": 0.0,
@@ -190,6 +197,9 @@ LEGACY = {
     "weight_via": 1e10,
     "weight_terminal": 1e3,
     "weight_basis": 0.1,
+    "weight_landmark": None,
+    "weight_orientation": None,
+    "spread": 0.1,
 }
 
 _CHOICES = {
@@ -233,13 +243,14 @@ _RANGES: dict[str, tuple[tuple[float, bool], float]] = {
     "tau": ((0, True), 1e4),
     "tau_x": ((0, True), 1e4),
     "alpha_s": ((0, True), 1e4),
+    "spread": ((0, True), 1e3),
     "adapt": ((0, False), 1),
     "cov_floor": ((0, True), 1),
     "cov_cap": ((1, False), 1e6),
     "race": ((0, False), 100_000),
     "hold": ((0, False), 1e3),
     "ramp": ((0, False), 1e3),
-    **{f"weight_{t}": ((0, False), 1e16) for t in TERM_NAMES},
+    **{f"weight_{t}": ((0, False), 1e16) for t in (*TERM_NAMES, "landmark", "orientation")},
 }
 
 

@@ -9,11 +9,14 @@ every `CLIP_EVERY` updates (an eigendecomposition is 20× a Cholesky factor here
 convex mix of positive definite matrices, so it stays positive definite).
 """
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
 CLIP_EVERY = 10
+SUCCESS = 0.2  # the success rule's target: a fifth of the rollouts beat the policy
+STEP_DAMPING = 3.0  # all fail: × 0.92 per update; all succeed: × 1.4
+STEP_MIN, STEP_MAX = 1e-4, 10.0
 
 
 @dataclass(frozen=True)
@@ -24,6 +27,7 @@ class Exploration:
     factor: np.ndarray  # a square root of Σ: ε = factor z
     base: np.ndarray  # σ₀² per joint, what the floor and the cap are relative to
     age: int = 0  # updates since the eigenvalues were last clipped
+    step: np.ndarray | None = None  # a step size per block (`stepped`); None: 1
 
     @classmethod
     def isotropic(cls, sigma: np.ndarray, n: int) -> "Exploration":
@@ -34,13 +38,24 @@ class Exploration:
     def sample(self, rng: np.random.Generator, k: int, level: float = 1.0) -> np.ndarray:
         """k samples ε (k, D, n), scaled by `level` (the annealing schedule, 1 without)."""
         z = rng.standard_normal((len(self.base), k, self.cov.shape[-1]))
-        return level * (z @ self.factor.transpose(0, 2, 1)).transpose(1, 0, 2)
+        eps = level * (z @ self.factor.transpose(0, 2, 1)).transpose(1, 0, 2)
+        return eps if self.step is None else eps * self.step[None, :, None]
+
+    def stepped(self, success: np.ndarray) -> "Exploration":
+        """The step size moved by the success rule of evolution strategies (Rechenberg's 1/5):
+        up where more than a fifth of the new rollouts beat the policy, down where fewer did,
+        per block (`success` (B,) the fractions), within [STEP_MIN, STEP_MAX]."""
+        step = np.ones(len(self.base)) if self.step is None else self.step
+        factor = np.exp((success - SUCCESS) / ((1.0 - SUCCESS) * STEP_DAMPING))
+        return replace(self, step=np.clip(step * factor, STEP_MIN, STEP_MAX))
 
     def adapted(
         self, eps: np.ndarray, P: np.ndarray, rate: float, floor: float, cap: float
     ) -> "Exploration":
         """Σ moved by `rate` towards Σ_k P_k,d ε_k,d ε_k,dᵀ (eps (K, D, n), P (K, D) summing to 1
         per joint); its eigenvalues clipped to [floor, cap] × σ₀² every `CLIP_EVERY` updates."""
+        if self.step is not None:  # Σ learns the shape; the step size is apart
+            eps = eps / self.step[None, :, None]
         e = eps.transpose(1, 0, 2)  # (D, K, n)
         target = (e * P.T[:, :, None]).transpose(0, 2, 1) @ e
         cov = (1.0 - rate) * self.cov + rate * target
@@ -48,11 +63,11 @@ class Exploration:
         if self.age + 1 < CLIP_EVERY:
             factor = np.linalg.cholesky(cov + still[:, None, None] * np.eye(cov.shape[-1]))
             factor[still] = 0.0
-            return Exploration(cov, factor, self.base, self.age + 1)
+            return Exploration(cov, factor, self.base, self.age + 1, self.step)
         vals, vecs = np.linalg.eigh(cov)
         b = self.base[:, None]
         factor = vecs * np.sqrt(np.clip(vals, floor * b, cap * b))[:, None, :]
-        return Exploration(factor @ factor.transpose(0, 2, 1), factor, self.base)
+        return Exploration(factor @ factor.transpose(0, 2, 1), factor, self.base, 0, self.step)
 
     def rescaled(self, sigma: np.ndarray, n: int) -> "Exploration":
         """Isotropic on another basis (σ per joint, n parameters), at the level this one has
@@ -65,4 +80,4 @@ class Exploration:
             where=self.base > 0,
         )
         fresh = Exploration.isotropic(sigma * np.sqrt(ratio), n)
-        return Exploration(fresh.cov, fresh.factor, sigma**2)
+        return Exploration(fresh.cov, fresh.factor, sigma**2, 0, self.step)

@@ -55,8 +55,12 @@ class Landmark(Term):
         flat = np.moveaxis(q, -1, -2).reshape(-1, d)  # (… · V, D)
         p, rot = self.pose(flat)
         p = p.reshape(*lead, v, 3) - self.positions
-        rel = np.einsum("vji,...vjk->...vik", self.rotations, rot.reshape(*lead, v, 3, 3))
-        log = np.where(self.oriented[:, None], log3(np.nan_to_num(rel)), 0.0)
+        log = np.zeros_like(p)
+        oriented = self.oriented
+        if oriented.any():  # R*ᵀR of the oriented landmarks only (a position has no R*)
+            rot = rot.reshape(*lead, v, 3, 3)[..., oriented, :, :]
+            rel = np.swapaxes(self.rotations[oriented], -1, -2) @ rot
+            log[..., oriented, :] = log3(rel)
         return p, log
 
     def _per_via(self, q: np.ndarray) -> np.ndarray:

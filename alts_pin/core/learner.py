@@ -70,7 +70,7 @@ class Pool:
     for PI², per joint (K, D) for PI^BB — and, where the learner needs them, the weights θ
     (K, D, P) (PI^BB) and the exploration samples ε (K, D, n) (an adapted covariance)."""
 
-    phi: np.ndarray
+    phi: np.ndarray | None
     step: np.ndarray | None = None
     joint: np.ndarray | None = None
     theta: np.ndarray | None = None
@@ -79,6 +79,12 @@ class Pool:
 
     def __post_init__(self):
         self.total = (self.step if self.step is not None else self.joint).sum(axis=-1)
+
+    def phis(self, space: Space, idx) -> np.ndarray:
+        """φ (k, D, N+1) of the rollouts `idx`: kept, or G θ (closed-form pricing keeps θ)."""
+        if self.phi is not None:
+            return self.phi[idx]
+        return np.einsum("dtp,kdp->kdt", space.rows, self.theta[idx])
 
     def take(self, idx) -> "Pool":
         return Pool(*(None if a is None else a[idx] for a in self._arrays()))
@@ -125,7 +131,7 @@ class Branch:
         """A branch at policy w; with an adapting or episodic learner, its exploration."""
         gw, x, J = resp.policy(space, w)
         if explore is None and (config.adapt > 0 or config.learner == "pibb"):
-            explore = Exploration.isotropic(pi2.sigma_for(resp.rms, config.noise), resp.n_explore)
+            explore = Exploration.isotropic(_sigma(resp, config, gw, x), resp.n_explore)
         return cls(space, resp, w, gw, x, J, pool, explore, best=(J, w))
 
     def on(self, space, resp, w, config: Config) -> "Branch":
@@ -133,13 +139,44 @@ class Branch:
         and reuses its rollouts where they mean something there."""
         explore = self.explore
         if explore is not None and space is not self.space:
-            explore = explore.rescaled(pi2.sigma_for(resp.rms, config.noise), resp.n_explore)
+            gw, x, _ = resp.policy(space, w)
+            explore = explore.rescaled(_sigma(resp, config, gw, x), resp.n_explore)
         pool = self.pool
         if pool is not None and space is not self.space:
             pool = pool.rebased(self.space, space, resp.problem.cost.weight("basis"))
         elif pool is not None and pool.theta is not None:
             pool = None  # θ − w of a refit's w is no sample of its exploration
         return Branch.start(space, resp, w, config, explore, pool)
+
+
+def relinearised(b: Branch, config: Config) -> Branch:
+    """The branch with its coupled exploration shaped anew at its policy (the landmark's
+    curvature changes as the arm moves along its redundancy), isotropic there at the `spread`
+    level times the step size reached; its rollouts are kept (their θ mean the same)."""
+    resp = b.resp.at(b.space, b.w)
+    fresh = Exploration.isotropic(_sigma(resp, config, b.gw, b.x), resp.n_explore)
+    explore = replace(fresh, step=None if b.explore is None else b.explore.step)
+    return replace(b, resp=resp, explore=explore)
+
+
+def _sigma(resp: Response, config: Config, gw: np.ndarray, x: np.ndarray) -> np.ndarray:
+    """The exploration's initial σ per block. The fair protocol (§7): the forcing's RMS
+    perturbation is `noise`. Shaped (`Response.embed`: a unit step costs as much in every
+    direction), a sample of n parameters adds about σ² n to the cost, set to `spread` × the
+    policy's cost of that block."""
+    if resp.embed is None or not config.shape:
+        return pi2.sigma_for(resp.rms, config.noise)
+    now = resp.blocks(resp.joints(gw[None], x, np.zeros((1, *resp.per_explore.shape[:2]))))[0]
+    return np.sqrt(config.spread * np.maximum(now, 0.0) / resp.n_explore)
+
+
+def _policy_joints(resp: Response, b: Branch) -> np.ndarray:
+    """The policy's own cost per joint (1, D), as its rollouts are priced."""
+    if resp.coupled and resp.quad is not None:  # `Response.policy` priced it so: its J
+        return np.full((1, b.w.shape[0]), b.J)
+    if resp.quad is not None:
+        return resp.episodic(b.w, np.zeros((1, resp.blocks(b.w.T).shape[1], resp.n_explore)))
+    return resp.joints(b.gw[None], b.x, np.zeros((1, *resp.per_explore.shape[:2])))
 
 
 def step(b: Branch, config: Config, rng: np.random.Generator, anneal: float) -> tuple[Branch, int]:
@@ -152,16 +189,31 @@ def step(b: Branch, config: Config, rng: np.random.Generator, anneal: float) -> 
         eps = pi2.sample(rng, n_new, pi2.sigma_for(resp.rms, config.noise * anneal), resp.n_explore)
     else:
         eps = b.explore.sample(rng, n_new, anneal)
-    phi = b.gw[None] + pi2.perturbation(space.rows, eps, explore_t=resp.explore_t)
     keep = b.explore is not None and config.adapt > 0
     if config.learner == "pibb":
-        new = Pool(phi, joint=resp.joints(phi, b.x, eps), theta=b.w[None] + resp.lift(eps))
+        theta = b.w[None] + resp.lift(eps)
+        if resp.quad is not None:  # closed-form pricing: no rollout is integrated
+            new = Pool(None, joint=resp.episodic(b.w, eps), theta=theta)
+        else:
+            phi = b.gw[None] + pi2.perturbation(space.rows, eps, explore_t=resp.explore_t)
+            new = Pool(phi, joint=resp.joints(phi, b.x, eps), theta=theta)
         pool = new.joined(b.pool)
-        P = pi2.probabilities(pool.joint, config.eliteness)  # (K, D): per joint, episodic
         dev = pool.theta - b.w[None]
+        if config.step_control:
+            # the policy itself competes as a rollout with ε = 0 (the mean of an elitist
+            # strategy stays where no rollout beats it) and the step size follows the 1/5 rule
+            now = _policy_joints(resp, b)  # (1, D)
+            P = pi2.probabilities(np.concatenate([pool.joint, now]), config.eliteness)[:-1]
+            explore = b.explore.stepped((resp.blocks(new.joint) < resp.blocks(now)).mean(0))
+        else:
+            P = pi2.probabilities(pool.joint, config.eliteness)  # (K, D): per joint, episodic
+            explore = b.explore
         w = resp.project(b.w + np.einsum("kd,kdp->dp", P, dev))  # (on the constraints)
-        explore = _adapt(b.explore, resp.coords(dev), P, config) if keep else b.explore
+        if keep:  # the covariance learns from the rollouts' own weights
+            P_k = P / P.sum(axis=0, keepdims=True) if config.step_control else P
+            explore = _adapt(explore, resp.coords(dev), resp.blocks(P_k), config)
     else:
+        phi = b.gw[None] + pi2.perturbation(space.rows, eps, explore_t=resp.explore_t)
         pool = Pool(phi, resp.noisy(phi, b.x, eps), eps=eps if keep else None).joined(b.pool)
         P = pi2.probabilities(pi2.cost_to_go(pool.step), config.eliteness)
         # PI²-DP's ε varies in time: its rollouts leave the constraints, the policy is put back

@@ -55,6 +55,10 @@ def load_runs(
     return out
 
 
+#: Certificate fields that a record may leave None (not measured for that plan).
+_OPTIONAL_CERTIFICATE = ("acceleration", "smooth_bound", "smoothness", "gradient_norm")
+
+
 def _damage(rec: object) -> str | None:
     """What is wrong with a record, or None."""
     if not isinstance(rec, dict):
@@ -82,7 +86,14 @@ def _damage(rec: object) -> str | None:
     if optimality is not None:
         if not isinstance(optimality, dict):
             return "no valid 'optimality'"
-        numbers.update({f"optimality.{k}": v for k, v in optimality.items()})
+        # its numbers; `kind` is a word, and the fields added later may be None
+        numbers.update(
+            {
+                f"optimality.{k}": v
+                for k, v in optimality.items()
+                if k != "kind" and not (v is None and k in _OPTIONAL_CERTIFICATE)
+            }
+        )
     for name, value in numbers.items():
         if not _plausible(value):
             return f"no valid {name!r} (a number within ±{MAX_VALUE:g})"

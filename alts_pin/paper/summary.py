@@ -13,7 +13,7 @@ import numpy as np
 from threadpoolctl import threadpool_limits
 
 from ..core.bound import bound as bound_of
-from ..planner import make_dmp, problem_of
+from ..problems import make_dmp, problem_of
 from . import reference as ref_mod
 from .grid import PASS_TOL, Grid
 from .presets import preset_task

@@ -37,11 +37,15 @@ class Cost(_Part):
 
 @dataclass(frozen=True)
 class ViaError(_Part):
-    """How far the plan passes one via point: max joint error (rad) and Cartesian (mm)."""
+    """How far the plan passes one via point: max joint error (rad) and Cartesian (mm); for a
+    via in task space, its orientation error (degrees, by FK) where a pose was given, and the
+    space it is judged in (a task-space via by mm and degrees, not by its IK's joint values)."""
 
     t: float
     joint_rad: float
     cartesian_mm: float
+    orientation_deg: float | None = None
+    space: str = "joint"
 
 
 @dataclass(frozen=True)
@@ -56,11 +60,14 @@ class Errors(_Part):
 
 @dataclass(frozen=True)
 class ViaPoint(_Part):
-    """A via point of the task: time (s), planned-joint values, position (m, world) or None."""
+    """A via point of the task: time (s), planned-joint values, position (m, world) or None, the
+    landmark's rotation (3, 3) where a pose was given, and the space it is scored in."""
 
     t: float
     q: np.ndarray
     position: np.ndarray | None
+    rotation: np.ndarray | None = None
+    space: str = "joint"
 
 
 @dataclass(frozen=True)
@@ -107,6 +114,10 @@ class Optimality(_Part):
     acceleration: float | None = None
     smooth_bound: float | None = None
     smoothness: float | None = None
+    # "optimum": the exact minimum on the basis; "local": a local optimum by Gauss–Newton (a cost
+    # that is not quadratic: task-space landmarks), its gradient norm |∇J| at the end
+    kind: str = "optimum"
+    gradient_norm: float | None = None
 
 
 @dataclass(frozen=True)
@@ -140,3 +151,15 @@ def _plain(value: object) -> object:
     if isinstance(value, dict):
         return {k: _plain(v) for k, v in value.items()}
     return value
+
+
+@dataclass(frozen=True)
+class JointSpacePlan(_Part):
+    """A task-space plan's twin in joint space (the landmarks' IK, the optimum on the initial
+    basis): its cost, Σ q̈² and joint travel Σ_d ∫|q̇_d| dt (rad), and the plan's own two."""
+
+    cost: float
+    acceleration: float
+    travel: float
+    plan_acceleration: float
+    plan_travel: float

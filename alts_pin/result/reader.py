@@ -19,6 +19,7 @@ from .parts import (
     Errors,
     HistoryEntry,
     JointLimitsEntry,
+    JointSpacePlan,
     LearnedBasis,
     Limits,
     Optimality,
@@ -139,7 +140,10 @@ class Reader:
         for k, e in enumerate(self.items(d["vias"], "errors.vias")):
             w = f"errors.vias[{k}]"
             e = self.obj(e, w, ("t", "joint_rad", "cartesian_mm"))
-            vias.append(ViaError(*(self.num(e[n], f"{w}.{n}") for n in ViaError.__annotations__)))
+            nums = (self.num(e[n], f"{w}.{n}") for n in ("t", "joint_rad", "cartesian_mm"))
+            deg = e.get("orientation_deg")
+            deg = None if deg is None else self.num(deg, f"{w}.orientation_deg")
+            vias.append(ViaError(*nums, deg, self.space(e.get("space", "joint"), f"{w}.space")))
         return Errors(
             tuple(vias),
             *(self.num(d[n], f"errors.{n}") for n in ("goal_rad", "goal_velocity", "goal_mm")),
@@ -149,7 +153,21 @@ class Reader:
         w = f"vias[{k}]"
         d = self.obj(d, w, ("t", "q", "position"))
         pos = None if d["position"] is None else self.array(d["position"], f"{w}.position", (3,))
-        return ViaPoint(self.num(d["t"], f"{w}.t"), self.array(d["q"], f"{w}.q", (n_joints,)), pos)
+        rot = d.get("rotation")
+        rot = None if rot is None else self.array(rot, f"{w}.rotation", (3, 3))
+        return ViaPoint(
+            self.num(d["t"], f"{w}.t"),
+            self.array(d["q"], f"{w}.q", (n_joints,)),
+            pos,
+            rot,
+            self.space(d.get("space", "joint"), f"{w}.space"),
+        )
+
+    def space(self, v: object, where: str) -> str:
+        v = self.typed(v, str, where)
+        if v not in ("joint", "task"):
+            raise self.fail(where, f"must be joint or task, got {v!r}")
+        return v
 
     def entry(self, d: object, k: int) -> HistoryEntry:
         w = f"history[{k}]"
@@ -182,15 +200,24 @@ class Reader:
     def optimality(self, d: object) -> Optimality | None:
         if d is None:  # written before the certificate existed
             return None
-        keys = tuple(f.name for f in fields(Optimality))
-        later = ("acceleration", "smooth_bound", "smoothness")  # absent in older files
+        keys = tuple(f.name for f in fields(Optimality) if f.name != "kind")
+        later = ("acceleration", "smooth_bound", "smoothness", "gradient_norm")  # added later
         d = self.obj(d, "optimality", tuple(k for k in keys if k not in later))
-        return Optimality(
-            *(
-                None if k in later and d.get(k) is None else self.num(d[k], f"optimality.{k}")
-                for k in keys
-            )
-        )
+        kind = self.typed(d.get("kind", "optimum"), str, "optimality.kind")
+        if kind not in ("optimum", "local"):
+            raise self.fail("optimality.kind", f"must be optimum or local, got {kind!r}")
+        values = {
+            k: None if k in later and d.get(k) is None else self.num(d[k], f"optimality.{k}")
+            for k in keys
+        }
+        return Optimality(**values, kind=kind)
+
+    def joint_space(self, d: object) -> JointSpacePlan | None:
+        if d is None:
+            return None
+        keys = tuple(f.name for f in fields(JointSpacePlan))
+        d = self.obj(d, "joint_space", keys)
+        return JointSpacePlan(*(self.num(d[k], f"joint_space.{k}") for k in keys))
 
     def limits(self, d: object) -> Limits | None:
         if d is None:  # results written before the limit check
@@ -269,6 +296,8 @@ class Reader:
             best_update=None
             if d.get("best_update") is None
             else self.int_(d["best_update"], "best_update"),
+            joint_space=self.joint_space(d.get("joint_space")),
+            task=self.typed(d.get("task"), dict, "task", optional=True),
             **optional,
         )
 

@@ -20,6 +20,7 @@ from .parts import (
     Cost,
     Errors,
     HistoryEntry,
+    JointSpacePlan,
     LearnedBasis,
     Limits,
     Optimality,
@@ -87,6 +88,10 @@ class Result:
     urdf_sha256: str | None = None  # of the robot's URDF text when planned: `show` compares it
     best_update: int | None = None  # the update whose policy is the answer (option `best`);
     # None: the last policy is the answer
+    joint_space: JointSpacePlan | None = None  # a task-space plan's twin in joint space
+    # the task as a task file's dict (`alts_pin.taskfile`), its method, seed, options and
+    # checks included: `plan --task-file RESULT.json` plans it again; None in older files
+    task: dict | None = None
 
     def to_dict(self) -> dict:
         """The JSON layout: plain lists, numbers and strings, keys in field order."""

@@ -32,7 +32,7 @@ def test_every_run_has_its_certificate_in_the_tables(reference_dir):
         o = rec["optimality"]
         assert set(o) == {
             "optimum", "basis_term", "bound", "optimizer_gap", "basis_gap", "via_error",
-            "acceleration", "smooth_bound", "smoothness",
+            "acceleration", "smooth_bound", "smoothness", "kind", "gradient_norm",
         }  # fmt: skip
         assert o["smoothness"] >= 1 - 1e-9  # nothing through the same points is smoother
         assert o["bound"] <= o["optimum"] <= rec["cost"]["total"] * (1 + 1e-9)
