@@ -4,7 +4,11 @@ Pinocchio Data of their own, and the landmark weights in units consistent with a
 
 A joint via weighs w per rad². A frame `lever` metres from the chain's first joint moves about
 lever × δq for δq of every joint, so w / lever² per m² prices a position error like the joint
-error that causes it, and w per rad² prices an orientation error: the defaults.
+error that causes it, and w per rad² prices an orientation error; the defaults are `GAIN` times
+those. A landmark is a penalty where a joint via of the default profile is a constraint: on
+held-out tasks (4- and 8-link planar arms, UR3 and UR10 poses, an xArm7 pose) the gain 1 left
+up to 0.16 mm, 10 up to 0.023 mm at the same optimizer gaps, and 100 made Gauss–Newton slower to
+converge (0.02 mm where 10 gave 0.0075): 10.
 """
 
 from __future__ import annotations
@@ -19,6 +23,7 @@ from .tasks import Task
 __all__ = ["FramePose", "landmark_term", "lever"]
 
 FEW = 64  # up to this many configurations, Pinocchio's own forward kinematics is the faster
+GAIN = 10.0  # the default landmark weights over the joint via weight in consistent units
 
 
 class FramePose:
@@ -103,16 +108,19 @@ def landmark_term(
     if not vias:
         return None
     if weight is None:
-        weight = via_weight / max(lever(task), 1e-3) ** 2
+        weight = GAIN * via_weight / max(lever(task), 1e-3) ** 2
     if rotation_weight is None:
-        rotation_weight = via_weight
+        rotation_weight = GAIN * via_weight
     pose = FramePose(task)
     rotations = np.full((len(vias), 3, 3), np.nan)
     for k, (v, _) in enumerate(vias):
         if v.rotation is not None:
             rotations[k] = v.rotation
+    # a via's own weight (per m²) scales its position and orientation weights alike
+    scales = np.array([1.0 if v.weight is None else v.weight / weight for v, _ in vias])
     return Landmark(
         weight=float(weight),
+        scales=scales,
         at=np.array([m for _, m in vias]),
         positions=np.array([task.via_position(v) for v, _ in vias]),
         rotations=rotations,

@@ -145,7 +145,11 @@ def plan(
             w = reach.optimum.w
         rng = np.random.default_rng(seed)
         if m.solver == "exact":
-            known = reach.optimum if twin is None else local_reference(dmp, basis, problem, twin)
+            known = (
+                reach.optimum
+                if twin is None
+                else local_reference(dmp, basis, problem, twin, reach.optimum)
+            )
             out = exact.solve(dmp, problem, basis, w, config, rng, m.basis_learning, known=known)
         else:
             tick = None if progress is None else lambda u: progress(u, config.updates)
@@ -234,10 +238,12 @@ def certificate(
     )
 
 
-def local_reference(dmp: DMP, basis, problem: Problem, twin: Problem):
+def local_reference(dmp: DMP, basis, problem: Problem, twin: Problem, start=None):
     """The reference of a cost that is not quadratic (task-space landmarks): its local optimum
-    by Gauss–Newton from the optimum of its joint-space twin on the same basis."""
-    return local_optimum(dmp, basis, problem, optimum(dmp, basis, twin).w)
+    by Gauss–Newton from the optimum of its joint-space twin on the same basis (`start`, where
+    it is solved already)."""
+    start = optimum(dmp, basis, twin) if start is None else start
+    return local_optimum(dmp, basis, problem, start.w)
 
 
 def _twin_plan(dmp: DMP, basis, twin: Problem, opt, fin) -> JointSpacePlan:

@@ -48,16 +48,16 @@ def task_of(name: str, pose: bool):
     return replace(task, vias=tuple(vias)), task
 
 
-def one(name: str, method: str, seed: int, pose: bool) -> dict:
+def one(name: str, method: str, seed: int, pose: bool, repeats: int) -> dict:
     task, joint_task = task_of(name, pose)
-    joint = ap.plan(
-        replace(joint_task, vias=tuple(replace(v, rotation=None) for v in joint_task.vias)),
-        method,
-        seed=seed,
-    )
-    res = ap.plan(
-        replace(task, vias=tuple(replace(v, space="task") for v in task.vias)), method, seed=seed
-    )
+    joint_task = replace(joint_task, vias=tuple(replace(v, rotation=None) for v in joint_task.vias))
+    task = replace(task, vias=tuple(replace(v, space="task") for v in task.vias))
+    times = {"joint": [], "task": []}
+    for _ in range(repeats):  # in turn, so that both see the same load
+        joint = ap.plan(joint_task, method, seed=seed)
+        res = ap.plan(task, method, seed=seed)
+        times["joint"].append(joint.timing["plan_s"])
+        times["task"].append(res.timing["plan_s"])
     via = res.errors.vias[0]
     return {
         "gap": res.optimality.optimizer_gap,
@@ -65,8 +65,8 @@ def one(name: str, method: str, seed: int, pose: bool) -> dict:
         "deg": via.orientation_deg or 0.0,
         "acc": res.optimality.acceleration,
         "joint_acc": joint.optimality.acceleration,
-        "s": res.timing["plan_s"],
-        "joint_s": joint.timing["plan_s"],
+        "s": statistics.median(times["task"]),
+        "joint_s": statistics.median(times["joint"]),
         "ok": bool(res.ok),
     }
 
@@ -78,6 +78,7 @@ def main() -> None:
     ap_.add_argument("--methods", default="ilwr-exact,ilwr-pi2")
     ap_.add_argument("--pose", action="store_true", help="a pose via (position and rotation)")
     ap_.add_argument("--jobs", type=int, default=1)
+    ap_.add_argument("--repeats", type=int, default=5, help="plans per exact method (median)")
     args = ap_.parse_args()
     cells = [
         (r, m, s)
@@ -85,7 +86,10 @@ def main() -> None:
         for m in args.methods.split(",")
         for s in range(1 if m.endswith("exact") else args.seeds)
     ]
-    rows = Parallel(n_jobs=args.jobs)(delayed(one)(r, m, s, args.pose) for r, m, s in cells)
+    rows = Parallel(n_jobs=args.jobs)(
+        delayed(one)(r, m, s, args.pose, args.repeats if m.endswith("exact") else 1)
+        for r, m, s in cells
+    )
     print(
         f"{'robot':<9} {'method':<11} {'runs':>4} {'gap max':>8} {'mm max':>7} {'deg max':>7} "
         f"{'acc/joint':>9} {'time/joint':>10} {'all ok':>6}"

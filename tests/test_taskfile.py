@@ -143,3 +143,19 @@ method = "ilwr-exact"
     code, out, err = _plan(capsys, "--task-file", path)
     assert code == 0, err
     assert "via at 1.50 s:" in out
+
+
+def test_the_command_line_plans_a_pose_in_task_space(capsys):
+    from _robots import erd_urdf_path
+
+    code, out, err = _plan(
+        capsys, "--urdf", erd_urdf_path("panda"), "--start", "0,-0.3,0,-2.2,0,2,0.8",
+        "--goal", "0.8,0.2,0.3,-1.6,0.2,1.8,1.2", "--via", "1.5",
+        "--via-point", "0.45,0.25,0.45,3.1,0.1,0.3", "--space", "task", "--method", "ilwr-exact",
+    )  # fmt: skip
+    assert code == 0, err
+    line = next(x for x in out.splitlines() if x.startswith("via at 1.50 s (task space)"))
+    mm, deg = (float(x.strip().rstrip("°").split()[0]) for x in line.split(":")[1].split(","))
+    assert mm <= 1.0 and deg <= 1.0, line
+    assert "a local optimum of its basis (Gauss–Newton" in out
+    assert "its landmarks left out" in out

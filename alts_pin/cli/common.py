@@ -152,6 +152,8 @@ def certificate_line(r: Result, method: Method | None) -> str:
     if o.kind == "local":  # a cost that is not quadratic in w: no exact minimum to name
         grad = "" if o.gradient_norm is None else f", |∇J| {o.gradient_norm:.1e}"
         what = f"a local optimum of its basis (Gauss–Newton{grad})"
+        # the bound leaves the landmarks out: it holds, but it is no measure of the basis
+        basis = f"no DMP trajectory costs less than {_num(o.bound)} (its landmarks left out)"
     if method is not None and method.solver == "exact":
         return f"cost {_num(r.cost.total)} = {what}; {basis}"
     exact = _exact_twin(method)

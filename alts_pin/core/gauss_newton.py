@@ -24,7 +24,7 @@ from .problem import Problem
 from .terms import Residual
 
 MAX_STEPS = 60  # Levenberg–Marquardt iterations at most
-GRAD_TOL = 1e-9  # stop when |∇J| · |w| / J falls below this (a stationary point)
+GRAD_TOL = 1e-8  # stop when |∇J| · |w| / J falls below this (a stationary point)
 
 
 def local_optimum(dmp: DMP, basis: Basis, problem: Problem, start: np.ndarray) -> Optimum:
@@ -44,49 +44,62 @@ def local_optimum(dmp: DMP, basis: Basis, problem: Problem, start: np.ndarray) -
     n_free = z.shape[-1]
 
     def weights(y: np.ndarray) -> np.ndarray:
-        return w0 + np.einsum("dpn,dn->dp", z, y.reshape(d, n_free))
+        return w0 + (z @ y.reshape(d, n_free, 1))[..., 0]
 
-    def residual(y: np.ndarray):
+    # The quadratic terms in closed form about w0 (no cancellation: the change from w0):
+    # |M w + b|² = J0 + 2 g0ᵀy + yᵀ ZᵀMᵀMZ y per joint, so an iteration touches only the landmarks.
+    m_rows, b_rows = rows[..., 1:], rows[..., 0]
+    mz = m_rows @ z  # (D, R, n)
+    r0 = b_rows + (m_rows @ w0[..., None])[..., 0]  # (D, R)
+    quad0 = float((r0 * r0).sum())
+    g0 = (mz.transpose(0, 2, 1) @ r0[..., None])[..., 0].ravel()  # ½ ∇ at y = 0
+    hq = _block_diag(mz.transpose(0, 2, 1) @ mz)
+
+    def coupled_part(y: np.ndarray):
         w = weights(y)
-        quad = rows[..., 0] + np.einsum("drp,dp->dr", rows[..., 1:], w)  # (D, R)
-        parts, jacs = [quad.ravel()], []
+        parts, jacs = [], []
         for t, m in zip(coupled, maps, strict=True):
-            q = m[..., 0] + np.einsum("dvp,dp->dv", m[..., 1:], w)  # (D, V)
+            q = m[..., 0] + (m[..., 1:] @ w[..., None])[..., 0]  # (D, V)
             r, jq = t.gauss_newton(q)  # (Rc,), (Rc, D, V)
             parts.append(r)
-            jacs.append(np.einsum("rdv,dvp,dpn->rdn", jq, m[..., 1:], z).reshape(len(r), -1))
-        return np.concatenate(parts), jacs
+            # (D, Rc, V)(D, V, P)(D, P, n) → (Rc, D·n)
+            jw = jq.transpose(1, 0, 2) @ m[..., 1:] @ z
+            jacs.append(jw.transpose(1, 0, 2).reshape(len(r), -1))
+        r = np.concatenate(parts) if parts else np.zeros(0)
+        jc = np.vstack(jacs) if jacs else np.zeros((0, d * n_free))
+        return r, jc
 
-    quad_j = np.einsum("drp,dpn->drn", rows[..., 1:], z)  # block diagonal, (D, R, n)
+    def value_of(y: np.ndarray, r: np.ndarray) -> float:
+        return quad0 + 2.0 * float(g0 @ y) + float(y @ (hq @ y)) + float(r @ r)
+
     y = np.zeros(d * n_free)
-    r, jacs = residual(y)
-    value, lam = float(r @ r), 1e-6
+    r, jc = coupled_part(y)
+    value, lam, grow = value_of(y, r), 1e-6, 2.0
     grad_norm = np.inf
     for _ in range(MAX_STEPS):
-        h = _block_diag(np.einsum("drn,drm->dnm", quad_j, quad_j))
-        g = np.einsum("drn,dr->dn", quad_j, r[: quad_j.shape[0] * quad_j.shape[1]].reshape(
-            d, -1)).ravel()  # fmt: skip
-        rest = r[quad_j.shape[0] * quad_j.shape[1] :]
-        if jacs:
-            jc = np.vstack(jacs)
-            h = h + jc.T @ jc
-            g = g + jc.T @ rest
+        h = hq + jc.T @ jc
+        g = g0 + hq @ y + jc.T @ r
         grad_norm = float(np.linalg.norm(2 * g))
         scale = max(value, 1e-300)
         if grad_norm * (1.0 + np.linalg.norm(y)) <= GRAD_TOL * scale:
             break
         diag = np.diag(h).copy()
-        improved = False
-        for _ in range(20):
+        improved = small = False
+        for _ in range(30):
             step = -np.linalg.solve(h + lam * np.diag(diag + 1e-12 * diag.max()), g)
-            r_new, jacs_new = residual(y + step)
-            new = float(r_new @ r_new)
+            r_new, jc_new = coupled_part(y + step)
+            new = value_of(y + step, r_new)
+            predicted = -(2.0 * float(g @ step) + float(step @ (h @ step)))
             if new < value:
-                y, r, jacs, improved = y + step, r_new, jacs_new, True
-                small = value - new <= 1e-15 * value
-                value, lam = new, max(lam / 10, 1e-12)
+                # Nielsen's damping (Madsen, Nielsen & Tingleff 2004, §3.2): by how well the
+                # model predicted the decrease, not ×10 up and down (which here alternated)
+                rho = (value - new) / max(predicted, 1e-300)
+                y, r, jc, improved = y + step, r_new, jc_new, True
+                small = value - new <= 1e-13 * value  # nothing left to gain
+                value = new
+                lam, grow = max(lam * max(1 / 3, 1 - (2 * rho - 1) ** 3), 1e-12), 2.0
                 break
-            lam *= 10
+            lam, grow = lam * grow, grow * 2
         if not improved or small:
             break
     w = np.where((problem.scale != 0)[:, None], weights(y), 0.0)

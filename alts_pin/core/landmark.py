@@ -27,9 +27,11 @@ Jacobian = Callable[[np.ndarray], tuple[np.ndarray, np.ndarray]]
 @dataclass(frozen=True)
 class Landmark(Term):
     """Landmarks at steps `at` (V,): positions (V, 3) and rotations (V, 3, 3) (NaN: position
-    only); `weight` per m², `rotation_weight` per rad²."""
+    only); `weight` per m², `rotation_weight` per rad², both times each landmark's `scales`
+    (V,) (a via's own weight; None: 1)."""
 
     at: np.ndarray = field(default_factory=lambda: np.zeros(0, int))
+    scales: np.ndarray | None = None
     positions: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))
     rotations: np.ndarray = field(default_factory=lambda: np.zeros((0, 3, 3)))
     rotation_weight: float = 0.0
@@ -66,7 +68,8 @@ class Landmark(Term):
     def _per_via(self, q: np.ndarray) -> np.ndarray:
         """The cost of each landmark, (…, V)."""
         p, log = self.errors(q)
-        return self.weight * (p * p).sum(-1) + self.rotation_weight * (log * log).sum(-1)
+        cost = self.weight * (p * p).sum(-1) + self.rotation_weight * (log * log).sum(-1)
+        return cost if self.scales is None else cost * self.scales
 
     def step_costs(self, sig, n, targets):
         q = sig.full("q")[..., np.asarray(self.at)]
@@ -92,16 +95,19 @@ class Landmark(Term):
         p, log = self.errors(q)
         rows, jac = [], []
         d, v = q.shape
+        scales = np.ones(v) if self.scales is None else self.scales
         for k in range(v):
             jp, jr = self.jacobian(q[:, k])
-            rows.append(np.sqrt(self.weight) * p[k])
+            root = np.sqrt(self.weight * scales[k])
+            rows.append(root * p[k])
             block = np.zeros((3, d, v))
-            block[:, :, k] = np.sqrt(self.weight) * jp
+            block[:, :, k] = root * jp
             jac.append(block)
             if self.oriented[k]:
-                rows.append(np.sqrt(self.rotation_weight) * log[k])
+                root = np.sqrt(self.rotation_weight * scales[k])
+                rows.append(root * log[k])
                 block = np.zeros((3, d, v))
-                block[:, :, k] = np.sqrt(self.rotation_weight) * jlog3(log[k]) @ jr
+                block[:, :, k] = root * jlog3(log[k]) @ jr
                 jac.append(block)
         return np.concatenate(rows), np.concatenate(jac)
 
@@ -109,12 +115,12 @@ class Landmark(Term):
 def log3(r: np.ndarray) -> np.ndarray:
     """The rotation vectors (…, 3) of rotation matrices (…, 3, 3): log₃, as Pinocchio's `log3`."""
     cos = np.clip((np.trace(r, axis1=-2, axis2=-1) - 1.0) / 2.0, -1.0, 1.0)
-    theta = np.arccos(cos)
     vee = 0.5 * np.stack(
         [r[..., 2, 1] - r[..., 1, 2], r[..., 0, 2] - r[..., 2, 0], r[..., 1, 0] - r[..., 0, 1]],
         axis=-1,
     )  # sin θ · axis
-    sin = np.sin(theta)
+    sin = np.linalg.norm(vee, axis=-1)
+    theta = np.arctan2(sin, cos)  # well conditioned at 0 and π, where arccos is not
     small = theta < 1e-6
     scale = np.where(small, 1.0 + theta**2 / 6.0, theta / np.where(small, 1.0, sin))
     out = scale[..., None] * vee
