@@ -116,14 +116,25 @@ class Grid:
     profile: str = "default"  # the named set of options (`core.config.PROFILES`) it runs
 
     def runs(self) -> list[Run]:
-        """All runs, methods innermost so that a partial sweep covers every method."""
+        """All runs, methods innermost so that a partial sweep covers every method; a method
+        whose basis cannot meet the constraints (`feasible`) has no run in that row."""
         return [
             Run(self.robot, self.task, m, case, seed, g, self.options)
             for case in self.cases
             for g in self.basis_counts
             for seed in self.seeds
             for m in self.methods
+            if self.feasible(m, case, g)
         ]
+
+    def feasible(self, method: str, case: tuple[float, ...], basis: int) -> bool:
+        """Whether `method`'s policy on Γ = `basis` kernels has freedom left once its exact
+        vias and end at rest are met (weights per joint: 2Γ for iLWR, Γ for LWR); with too
+        few, the planner refuses the task, so the sweep leaves that cell empty."""
+        config = self.config
+        held = (len(case) if config.vias == "exact" else 0) + (2 if config.rest else 0)
+        weights = basis * (2 if METHODS[method].kind == "ilwr" else 1)
+        return weights > held
 
     def rows(self) -> list[tuple[tuple[float, ...], int]]:
         """The table's rows: (via times, Γ)."""
@@ -136,15 +147,16 @@ class Grid:
     def representatives(self) -> list[Run]:
         """The runs whose full results the trajectory and basis figures draw: one per method.
 
-        The via case nearest 1.5 s, the smallest Γ (where a fixed basis is coarsest) and the
-        first seed.
+        The via case nearest 1.5 s, the smallest Γ (where a fixed basis is coarsest) at which the
+        method can plan it (`feasible`), and the first seed.
         """
         case = min(self.cases, key=lambda c: (abs(c[0] - 1.5), c))
-        g = min(self.basis_counts)
-        return [
-            Run(self.robot, self.task, m, case, self.seeds[0], g, self.options)
-            for m in self.methods
-        ]
+        out = []
+        for m in self.methods:  # the smallest Γ at which the method can plan the case
+            g = min((g for g in self.basis_counts if self.feasible(m, case, g)), default=None)
+            if g is not None:
+                out.append(Run(self.robot, self.task, m, case, self.seeds[0], g, self.options))
+        return out
 
 
 #: Ceilings of a sweep, checked before any run: via times per grid, seeds per setting.

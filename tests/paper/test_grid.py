@@ -55,3 +55,15 @@ def test_a_run_is_its_settings():
     run = make_grid("scara", task="two-via", seeds=1).runs()[0]
     again = Run.from_settings(json.loads(run.key))
     assert again == run and again.key == run.key and again.slug == run.slug
+
+
+def test_a_basis_too_small_for_the_exact_constraints_has_no_run():
+    from alts_pin.paper.grid import make_grid
+
+    grid = make_grid("scara", "two-via", seeds=1, basis_counts=(4, 5), quick=True)
+    cells = {(r.method, r.basis) for r in grid.runs()}
+    # LWR's Γ = 4 weights per joint cannot meet 2 vias + an end at rest (4 constraints)
+    assert ("lwr-pi2", 4) not in cells and ("lwr-pi2", 5) in cells and ("ilwr-pi2", 4) in cells
+    assert {(r.method, r.basis) for r in grid.representatives()} >= {("lwr-pi2", 5)}
+    soft = make_grid("scara", "two-via", seeds=1, basis_counts=(4,), quick=True, profile="eq31")
+    assert ("lwr-pi2", 4) in {(r.method, r.basis) for r in soft.runs()}  # soft vias: no limit
