@@ -48,7 +48,9 @@ def test_grid_checks_its_settings():
         make_grid("scara", options={"profile": "paper"})
     gam = make_grid("scara", task="two-via", seeds=2, basis_counts=[10, 4])
     assert gam.cases == ((1.15, 1.6),) and gam.basis_counts == (4, 10)
-    assert {r.basis for r in gam.runs()} == {4, 10} and len(gam.runs()) == 2 * 2 * len(METHODS)
+    assert {r.basis for r in gam.runs()} == {4, 10} and len(gam.runs()) == 2 * (
+        2 * len(METHODS) - 1
+    )  # no LWR at Γ = 4
 
 
 def test_a_run_is_its_settings():
