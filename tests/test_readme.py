@@ -36,8 +36,11 @@ def test_the_readme_has_the_examples_this_test_runs():
 def test_each_plan_example_passes_its_checks(line, tmp_path, monkeypatch, capsys):
     monkeypatch.chdir(tmp_path)  # the files it writes land here
     assert main(shlex.split(line)[1:]) == 0
-    err = capsys.readouterr().err
+    out, err = capsys.readouterr()
     assert "warning" not in err and "error" not in err, err
+    if line == PLANNING[0]:  # the certificate and smoothness the README quotes for it
+        quoted = re.search(r"```\n(cost [^\n]*\nsmoothness: [^\n]*)\n```", README).group(1)
+        assert quoted in out
 
 
 def test_the_strict_example_fails_as_shown(tmp_path, monkeypatch, capsys):

@@ -159,3 +159,15 @@ def test_the_command_line_plans_a_pose_in_task_space(capsys):
     assert mm <= 1.0 and deg <= 1.0, line
     assert "a local optimum of its basis (Gauss–Newton" in out
     assert "its landmarks left out" in out
+
+
+def test_the_task_file_of_the_docs_plans(tmp_path, capsys):
+    from pathlib import Path
+
+    docs = (Path(__file__).parents[1] / "docs" / "robots.md").read_text()
+    text = docs.split("```toml\n", 1)[1].split("```", 1)[0]
+    code, out, err = _plan(capsys, "--task-file", _write(tmp_path, text), "--seed", "0")
+    assert code == 0, err
+    line = next(x for x in out.splitlines() if x.startswith("via at 1.20 s (task space)"))
+    assert float(line.split(":")[1].split()[0]) < 1.0, line  # mm, by FK
+    assert "ilwr-exact, seed 0" in out  # the file's method, the command line's seed
