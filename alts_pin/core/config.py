@@ -47,8 +47,8 @@ class Config:
     best: bool = True  # the answer is the lowest-cost noiseless policy seen (else the last)
     race: int = 10  # ALTS: updates each basis runs before the better is kept; 0: the refit decides
     shape: bool = True  # the episodic learner explores ∝ the inverse of the cost's quadratic part
-    step_control: bool = True  # the exploration's step size follows the 1/5 success rule
-    spread: float = 0.1  # shaped: a sample adds this × the policy's cost on average (not noise)
+    step_control: bool = True  # coupled costs: the step size follows the 1/5 success rule
+    spread: float = 0.1  # coupled: a sample adds this × the policy's cost on average (not noise)
     # The formulation (docs/algorithm.md §2, §13). The default plans rest to rest: the forcing
     # is gated by a ramp closed for `hold` s at each end and open after `ramp` s more, the goal
     # moves from x0 to g as a minimum-jerk goal system, the vias are met exactly and the plan ends

@@ -164,7 +164,7 @@ def _sigma(resp: Response, config: Config, gw: np.ndarray, x: np.ndarray) -> np.
     perturbation is `noise`. Shaped (`Response.embed`: a unit step costs as much in every
     direction), a sample of n parameters adds about σ² n to the cost, set to `spread` × the
     policy's cost of that block."""
-    if resp.embed is None or not config.shape:
+    if not resp.coupled:
         return pi2.sigma_for(resp.rms, config.noise)
     now = resp.blocks(resp.joints(gw[None], x, np.zeros((1, *resp.per_explore.shape[:2]))))[0]
     return np.sqrt(config.spread * np.maximum(now, 0.0) / resp.n_explore)
@@ -190,6 +190,9 @@ def step(b: Branch, config: Config, rng: np.random.Generator, anneal: float) -> 
     else:
         eps = b.explore.sample(rng, n_new, anneal)
     keep = b.explore is not None and config.adapt > 0
+    # step control serves a coupled cost (one block, shaped by a local model); a cost that
+    # separates keeps the learner of before it, bit for bit
+    control = config.step_control and resp.coupled
     if config.learner == "pibb":
         theta = b.w[None] + resp.lift(eps)
         if resp.quad is not None:  # closed-form pricing: no rollout is integrated
@@ -199,7 +202,7 @@ def step(b: Branch, config: Config, rng: np.random.Generator, anneal: float) -> 
             new = Pool(phi, joint=resp.joints(phi, b.x, eps), theta=theta)
         pool = new.joined(b.pool)
         dev = pool.theta - b.w[None]
-        if config.step_control:
+        if control:
             # the policy itself competes as a rollout with ε = 0 (the mean of an elitist
             # strategy stays where no rollout beats it) and the step size follows the 1/5 rule
             now = _policy_joints(resp, b)  # (1, D)
@@ -210,7 +213,7 @@ def step(b: Branch, config: Config, rng: np.random.Generator, anneal: float) -> 
             explore = b.explore
         w = resp.project(b.w + np.einsum("kd,kdp->dp", P, dev))  # (on the constraints)
         if keep:  # the covariance learns from the rollouts' own weights
-            P_k = P / P.sum(axis=0, keepdims=True) if config.step_control else P
+            P_k = P / P.sum(axis=0, keepdims=True) if control else P
             explore = _adapt(explore, resp.coords(dev), resp.blocks(P_k), config)
     else:
         phi = b.gw[None] + pi2.perturbation(space.rows, eps, explore_t=resp.explore_t)

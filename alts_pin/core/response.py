@@ -103,7 +103,7 @@ class Response:
             rms = np.sqrt(np.mean(rms**2, keepdims=True))
         half_gain2 = (0.5 * cost.weight("forcing")) * gain * gain
         quad = apart = None
-        if embed is not None:  # the episodic learner: closed-form pricing
+        if embed is not None and coupled:  # the episodic learner: closed-form pricing
             m, b = _quadratic_rows(space, per_w, free, layout, cost, tg, gain, dmp.dt)
             quad = Quadratic.of(m, b, embed, coupled)
             apart = _apart_columns(layout, cost, tg, n)
