@@ -1,19 +1,30 @@
 """What makes a plan safe to send to an arm, checked around planning: a time grid the integrator
-can follow (refused up front), a trajectory that did not diverge (an error), vias passed within
-a tolerance, every limit held and every moving joint's speed checked against a known limit
-(warnings, and `Result.ok`)."""
+can follow and points clear of the obstacles (refused up front), a trajectory that did not
+diverge (an error), vias passed within a tolerance, every limit held, every moving joint's speed
+checked against a known limit and no collision at any step (warnings, and `Result.ok`)."""
 
 from __future__ import annotations
 
 import numpy as np
 
+from .collision import check_collisions
+from .collision_report import CollisionReport
 from .core.dmp import DMP
-from .errors import PlanError, TaskError
+from .errors import PlanError, RobotError, TaskError
 from .limits import JointLimits, LimitCheck, check_limits
+from .obstacles import obstacle_label
 from .result import Errors, JointLimitsEntry, Limits
 from .tasks import Task
 
-__all__ = ["MIN_STEPS", "VIA_TOLERANCE", "check_grid", "check_trajectory", "verdict"]
+__all__ = [
+    "MIN_STEPS",
+    "VIA_TOLERANCE",
+    "check_grid",
+    "check_points_clear",
+    "check_trajectory",
+    "collision_verdict",
+    "verdict",
+]
 
 #: A via point is passed when the plan is this close to it: (rad or m per joint, mm Cartesian).
 VIA_TOLERANCE = (1e-3, 1.0)
@@ -64,6 +75,50 @@ def check_grid(task: Task, dmp: DMP) -> None:
         f"the motion by {rho:.3g}x, so the plan would diverge; use dt <= {dt_max:.3g} s, or a "
         "larger tau_x / smaller alpha_x"
     )
+
+
+def check_points_clear(task: Task) -> None:
+    """Refuse, before any work, obstacles that cannot be checked (a robot without collision
+    geometry) and a start, via or goal at which the robot's collision geometry meets one: no
+    plan through that point can be clear."""
+    if not task.obstacles:
+        return
+    robot = task.robot
+    try:
+        empty = robot.collision_model.ngeoms == 0
+    except RobotError as exc:
+        raise TaskError(f"obstacles need the robot's collision geometry: {exc}") from None
+    if empty:
+        raise TaskError(
+            f"{robot.name} has no collision geometry (<collision> in its URDF): its clearance to "
+            "the obstacles cannot be checked; give its links <collision> shapes or plan without "
+            "--obstacle"
+        )
+    points = [("the start", 0.0, task.start)]
+    points += [(f"the via at {v.t:g} s", v.t, v.q) for v in task.vias]
+    points += [("the goal", task.duration, task.goal)]
+    q = np.array([p[2] for p in points])
+    times = np.arange(len(points), dtype=float)  # one step per point: the check's order
+    report = check_collisions(
+        robot, task.joints, times, q, task.q_fixed, task.obstacles, self_collision=False
+    )
+    if report.collisions:
+        span = min(report.collisions, key=lambda s: s.deepest.distance)
+        what, _, _ = points[span.first_step]
+        o = span.pair.obstacle
+        raise TaskError(
+            f"{what} puts link {span.pair.link} inside "
+            f"{obstacle_label(task.obstacles[o], o)} ({task.obstacles[o].spec()}): no plan "
+            "through it can be clear; move the obstacle or the point"
+        )
+
+
+def collision_verdict(task: Task, t: np.ndarray, q: np.ndarray) -> tuple[CollisionReport, bool]:
+    """The exact collision check of the plan (alts_pin/collision.py) against the task's obstacles
+    and the robot itself at every step, and whether it passed: no collision found. A robot
+    without collision geometry is unverified and passes (nothing to find: docs/collision.md)."""
+    report = check_collisions(task.robot, task.joints, t, q, task.q_fixed, task.obstacles)
+    return report, report.ok
 
 
 def check_trajectory(task: Task, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray) -> None:

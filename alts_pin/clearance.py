@@ -21,11 +21,14 @@ from .obstacles import Obstacle, obstacle_label
 from .pairs import REACH, Pair, candidate_pairs, keep_apart
 from .proximity import CapsulePairs, robot_capsules
 from .robot import Robot
+from .tasks import Task
 
-__all__ = ["DEFAULT_MARGIN", "Clearance"]
+__all__ = ["CHECKED_STEPS", "DEFAULT_MARGIN", "Clearance", "clearance_term"]
 
 #: Clearance the cost asks for by default (m).
 DEFAULT_MARGIN = 0.03
+#: How many steps of a plan the clearance term reads (evenly spaced; the exact check reads all).
+CHECKED_STEPS = 50
 
 
 class Clearance:
@@ -118,3 +121,19 @@ class Clearance:
         base = kin.held_origin(int(kin.parents[first]))
         centre = np.array(obstacle.position)
         return float(np.linalg.norm(centre - base)) - obstacle.bounding_radius - reach
+
+
+def clearance_term(task: Task, weight: float, margin: float = DEFAULT_MARGIN):
+    """The clearance term of the cost (core/clearance.py) for a task with obstacles, with its
+    link–obstacle and self pairs, at CHECKED_STEPS evenly spaced steps; None without obstacles
+    or weight (a plan without obstacles is the plan of before, bit for bit)."""
+    from .core.clearance import Clearance as Term
+
+    if not task.obstacles or weight <= 0:
+        return None
+    cl = Clearance(task.robot, task.joints, task.q_fixed, task.obstacles, margin=margin)
+    stride = max(1, task.n_steps // CHECKED_STEPS)
+    at = np.arange(stride, task.n_steps + 1, stride)
+    return Term(
+        float(weight), at=at, margin=float(margin), distances=cl.distances, evaluate=cl.evaluate
+    )

@@ -105,12 +105,14 @@ def plan(
     start to goal over the task duration. The same seed gives bitwise the same result. Every
     result carries its certificate (`Result.optimality`), computed after the plan's timing, and
     its safety verdict: `Result.limits` (velocity and position limits of the URDF, accelerations
-    against `acceleration_limit`, velocities also against `velocity_limit`) and `Result.ok`
-    (limits held, every moving joint's velocity limit known, every via within `via_tolerance`
-    = (rad, mm)); what fails is also a line of `Result.warnings`. Nothing is
-    raised for those: the caller decides (the CLI's --strict exits 3). `progress(u, U)` is
-    called before each PI² update u of U (the CLI's progress bar). `profile` names a set of
-    options (`core.config.PROFILES`: "paper" is the paper's protocol) that `options` override.
+    against `acceleration_limit`, velocities also against `velocity_limit`), `Result.collisions`
+    (the exact check at every step against `task.obstacles` and the robot itself) and
+    `Result.ok` (limits held, every moving joint's velocity limit known, every via within
+    `via_tolerance` = (rad, mm), no collision); what fails is also a line of
+    `Result.warnings`. Nothing is raised for those: the caller decides (the CLI's --strict exits
+    3). `progress(u, U)` is called before each PI² update u of U (the CLI's progress bar).
+    `profile` names a set of options (`core.config.PROFILES`: "paper" is the paper's protocol)
+    that `options` override.
     """
     arguments.plan_arguments(
         task, method, seed, demo, acceleration_limit, via_tolerance, progress, profile, options
@@ -125,6 +127,7 @@ def plan(
     with threadpool_limits(1):  # one thread: BLAS/OpenMP oversubscribed the 2 cores here
         dmp = make_dmp(m.kind, task, config)
         checks.check_grid(task, dmp)
+        checks.check_points_clear(task)
         problem = problem_of(task, config, dmp)
         # a task in task space: its joint-space twin (the landmarks' IK), start and comparison
         twin = None if problem.cost.quadratic else problem_of(joint_space_twin(task), config, dmp)
@@ -178,6 +181,11 @@ def plan(
         velocity_limit,
     )
     res.warnings.extend(unsafe)
+    t1 = time.perf_counter()
+    res.collisions, clear = checks.collision_verdict(task, res.t, res.q)
+    res.timing["collision_s"] = time.perf_counter() - t1
+    res.ok = res.ok and clear
+    res.warnings.extend(line for line in res.collisions.warnings() if res.collisions.verified)
     return res
 
 

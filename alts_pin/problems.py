@@ -9,6 +9,7 @@ from dataclasses import replace
 
 import numpy as np
 
+from .clearance import clearance_term
 from .core import cost as cost_mod
 from .core.config import TERM_NAMES, Config
 from .core.dmp import DMP
@@ -65,11 +66,13 @@ def make_cost(task: Task, config: Config) -> cost_mod.Cost:
     landmark = landmark_term(
         task, config.weight_via, config.weight_landmark, config.weight_orientation
     )
-    if landmark is None:
+    clearance = clearance_term(task, config.weight_clearance, config.clearance_margin)
+    coupled = tuple(t for t in (landmark, clearance) if t is not None)
+    if not coupled:
         return cost
     terms = list(cost.terms)
     at = next((k for k, t in enumerate(terms) if t.name == "basis"), len(terms))
-    return cost_mod.Cost((*terms[:at], landmark, *terms[at:]))
+    return cost_mod.Cost((*terms[:at], *coupled, *terms[at:]))
 
 
 def problem_of(task: Task, config: Config, dmp: DMP) -> Problem:
@@ -90,9 +93,10 @@ def points_of(task: Task) -> Targets:
 
 
 def joint_space_twin(task: Task) -> Task:
-    """The task with every via met in joint space (a landmark by its IK): the plan a task-space
-    plan is compared with."""
-    return replace(task, vias=tuple(replace(v, space="joint") for v in task.vias))
+    """The task with every via met in joint space (a landmark by its IK) and no obstacle: the
+    plan a task-space or clearance plan is compared with and starts from."""
+    vias = tuple(replace(v, space="joint") for v in task.vias)
+    return replace(task, vias=vias, obstacles=())  # no clearance: the quadratic cost
 
 
 def _targets(task: Task, which) -> Targets:

@@ -21,6 +21,11 @@ The layout (docs/robots.md shows a file)::
     rotation = [[1, 0, 0], [0, 1, 0], [0, 0, 1]]  # optional, with a 3-number point: a pose
     space = "task"                # optional
     weight = 1e6                  # optional: this landmark's weight (per m²)
+    [[obstacles]]                 # optional, repeatable: a sphere, box or capsule (world, m, rad)
+    kind = "box"                  # as docs/collision.md; or a text: obstacles = ["sphere:…"]
+    position = [0.4, 0.0, 0.2]
+    size = [0.1, 0.1, 0.1]
+    rpy = [0.0, 0.0, 0.0]         # optional
     [cost]                        # optional: weights of the cost's terms (docs/algorithm.md)
     acceleration = 1.0
     [planner]                     # optional
@@ -45,6 +50,7 @@ import numpy as np
 from .core.config import TERM_NAMES, Config
 from .errors import ConfigError, TaskError
 from .files import read_bounded
+from .obstacles import obstacle_from_dict, parse_obstacle
 from .tasks import SPACES, Task, Via, make_task
 from .urdf import load_robot
 
@@ -71,6 +77,7 @@ TOP_KEYS = {
     "ik_seed": int,
     "ik_from": list,
     "via": list,
+    "obstacles": list,
     "cost": dict,
     "planner": dict,
     "checks": dict,
@@ -90,7 +97,7 @@ CHECK_KEYS = {
     "via_tolerance": list,
 }
 #: [cost] keys: the weight options of the cost's terms (`Config.weight_<key>`).
-COST_KEYS = (*TERM_NAMES, "landmark", "orientation")
+COST_KEYS = (*TERM_NAMES, "landmark", "orientation", "clearance")
 #: The largest task file read (a task is a few kB).
 MAX_TASK_BYTES = 1 << 20
 #: How far (m) a via's recorded `q` may put the frame from its `point`.
@@ -104,6 +111,7 @@ class TaskFile:
     def __init__(self, spec: Mapping, where: str) -> None:
         self.where = where
         self.spec = _checked(dict(spec), where)
+        self.obstacles()  # each obstacle checked now: the error names the file
 
     def _error(self, key: str, message: str) -> TaskError:
         return TaskError(f"{self.where}: {key}: {message}")
@@ -135,6 +143,21 @@ class TaskFile:
             raise TaskError(f"{self.where}: [planner] or [cost]: {exc}") from None
         return options
 
+    def obstacles(self) -> tuple:
+        """The file's obstacles (alts_pin/obstacles.py), each a table or a text form."""
+        out = []
+        for k, item in enumerate(self.spec.get("obstacles", [])):
+            where = f"{self.where}: obstacles[{k}]"
+            try:
+                if isinstance(item, str):
+                    out.append(parse_obstacle(item))
+                else:
+                    out.append(obstacle_from_dict(item, where))
+            except TaskError as exc:
+                text = str(exc)
+                raise TaskError(text if text.startswith(where) else f"{where}: {text}") from None
+        return tuple(out)
+
     def task(self, robot=None) -> Task:
         """The task the file describes (on `robot` if given: a robot the caller loaded from
         this file's `robot`, `frame` and `package_dirs`)."""
@@ -160,6 +183,7 @@ class TaskFile:
             q_fixed=s.get("held"),
             seed=s.get("ik_from"),
             space=space,
+            obstacles=self.obstacles(),
         )
         made = iter(sorted(task.vias, key=lambda v: v.t))
         out = []
@@ -317,6 +341,12 @@ def _checked(spec: dict, where: str) -> dict:
             raise TaskError(f"{where}: {key}: give its point (or its joint values q)")
         if via.get("space", "joint") not in SPACES:
             raise TaskError(f"{where}: {key}.space: expected joint or task, got {via['space']!r}")
+    for k, item in enumerate(spec.get("obstacles", [])):
+        if not isinstance(item, (dict, str)):
+            raise TaskError(
+                f"{where}: obstacles[{k}]: expected a table ([[obstacles]]) or a text such as "
+                f"'sphere:0.4,0,0.3,0.05', got {item!r}"
+            )
     _table(spec.get("planner", {}), PLANNER_KEYS, where, "planner.")
     _table(spec.get("checks", {}), CHECK_KEYS, where, "checks.")
     _table(spec.get("cost", {}), dict.fromkeys(COST_KEYS, (int, float)), where, "cost.")
@@ -355,6 +385,8 @@ def task_record(task: Task) -> dict:
         "cartesian": False,
         "via": vias,
     }
+    if task.obstacles:
+        record["obstacles"] = [o.to_dict() for o in task.obstacles]
     return record
 
 

@@ -20,6 +20,7 @@ from . import arguments
 from .chains import check_moves_frame
 from .errors import IKError, TaskError
 from .ik import pose_from_xyzrpy
+from .obstacles import Box, Capsule, Obstacle, Sphere, obstacle_from_dict
 from .robot import Robot
 from .urdf import load_robot
 
@@ -117,7 +118,8 @@ class Task:
 
     `start`, `goal` and each `Via.q` hold values of the planned joints only (D = len(joints));
     `q_fixed` (nq,) holds the other joints (default zeros, clipped into the limits); a mimic
-    joint cannot be planned, and its value in `q_fixed` follows its master.
+    joint cannot be planned, and its value in `q_fixed` follows its master. `obstacles` are
+    fixed in the world (alts_pin/obstacles.py; their dict form is accepted too).
     """
 
     robot: Robot
@@ -128,6 +130,7 @@ class Task:
     duration: float = 5.0
     dt: float = 0.01
     q_fixed: np.ndarray | None = field(default=None)
+    obstacles: tuple[Obstacle, ...] = ()
 
     def __post_init__(self) -> None:
         r = self.robot
@@ -189,6 +192,7 @@ class Task:
             last = round(k)
             planned(v.q, what)
         object.__setattr__(self, "vias", vias)
+        object.__setattr__(self, "obstacles", _obstacles(self.obstacles))
 
     # ---- helpers -------------------------------------------------------------------------
     def _check_grid(self) -> None:
@@ -263,9 +267,26 @@ class Task:
             and self.duration == other.duration
             and self.dt == other.dt
             and np.array_equal(self.q_fixed, other.q_fixed)
+            and self.obstacles == other.obstacles
         )
 
     __hash__ = None  # type: ignore[assignment]
+
+
+def _obstacles(items: object) -> tuple[Obstacle, ...]:
+    """A task's obstacles as a tuple of Obstacle objects (their dict form read)."""
+    if isinstance(items, (Sphere, Box, Capsule)):
+        items = (items,)
+    if isinstance(items, (str, bytes)) or not hasattr(items, "__iter__"):
+        raise TaskError(f"obstacles: expected a list of spheres, boxes or capsules, got {items!r}")
+    out = []
+    for k, o in enumerate(items, 1):
+        if isinstance(o, dict):
+            o = obstacle_from_dict(o, f"obstacle {k}")
+        if not isinstance(o, (Sphere, Box, Capsule)):
+            raise TaskError(f"obstacle {k}: expected a Sphere, Box or Capsule, got {o!r}")
+        out.append(o)
+    return tuple(out)
 
 
 def _same(a: np.ndarray | None, b: np.ndarray | None) -> bool:
@@ -422,6 +443,7 @@ def make_task(
     q_fixed: object = None,
     seed: object = None,
     space: str = "joint",
+    obstacles: Sequence[Obstacle] = (),
 ) -> Task:
     """A task on any robot; start, goal and each via value may be joint values or Cartesian.
 
@@ -433,7 +455,8 @@ def make_task(
     mapping over `default_q_fixed()`. `seed` (a posture: D planned or nq values, or a mapping)
     seeds the first IK and is tried for every later one; `rng` (default seeded 0) drives the
     IK restarts. `space` "task" scores every via by the frame's pose at its time (a landmark)
-    instead of by its IK's joint values ("joint", the paper's way).
+    instead of by its IK's joint values ("joint", the paper's way). `obstacles` (spheres, boxes,
+    capsules of alts_pin/obstacles.py) are fixed in the world.
     """
     arguments.task_arguments(
         robot, start, goal, vias, joints, duration, dt, rng, cartesian, q_fixed, seed
@@ -465,4 +488,4 @@ def make_task(
     resolved = _resolve_points(robot, joints, qf, labelled, cartesian=cartesian, seed=seed, rng=rng)
     (q_start, _, _), *mid, (q_goal, _, _) = resolved
     via_objs = tuple(Via(t, q, p, r, space) for (t, _), (q, p, r) in zip(pairs, mid, strict=True))
-    return Task(robot, joints, q_start, q_goal, via_objs, duration, dt, qf)
+    return Task(robot, joints, q_start, q_goal, via_objs, duration, dt, qf, obstacles)

@@ -39,6 +39,7 @@ def test_json_round_trip_keeps_every_value_and_the_layout(result, tmp_path):
         "qd", "qdd", "start", "goal", "vias", "ee_path", "cost", "errors", "history", "basis",
         "bases", "demo", "q_initial", "rollouts", "timing", "versions", "urdf", "warnings",
         "optimality", "limits", "ok", "urdf_sha256", "best_update", "joint_space", "task",
+        "collisions",
     ]  # fmt: skip
     assert isinstance(raw["ok"], bool) and raw["limits"]["joints"][0]["joint"] == "q1"
     assert list(raw["cost"]) == ["total", "terms", "initial"]

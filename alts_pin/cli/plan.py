@@ -13,6 +13,7 @@ from .. import demo as demo_mod
 from ..chains import held_notes
 from ..checks import VIA_TOLERANCE
 from ..core.config import PROFILES, Config
+from ..obstacles import obstacle_label, parse_obstacle
 from ..paper.grid import TASKS
 from ..paper.presets import DEFAULT_VIA_TIME, paper_task
 from ..planner import METHODS, plan
@@ -78,6 +79,16 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
         metavar="VALUES",
         help="via point (repeatable, one per --via time; one point may serve every time): "
         "joint values, a position x,y,z (m) or a pose x,y,z,roll,pitch,yaw (rad, R = Rz·Ry·Rx)",
+    )
+    pl.add_argument(
+        "--obstacle",
+        action="append",
+        default=[],
+        metavar="KIND:NUMBERS",
+        help="an obstacle fixed in the world (repeatable; m, rad): sphere:x,y,z,r, "
+        "box:x,y,z,sx,sy,sz[,roll,pitch,yaw] or capsule:x,y,z,r,length[,roll,pitch,yaw], "
+        "optionally named, table=box:... (docs/collision.md); with --task-file, they replace "
+        "the file's",
     )
     pl.add_argument(
         "--space",
@@ -306,6 +317,7 @@ def _resolve_task(args: argparse.Namespace, file: TaskFile | None = None) -> Tas
             raise UsageError("--joints, --cartesian and --ik-from apply only with --start/--goal")
         two_via = args.task == "two-via"
         task = paper_task(robot, args.via, two_via, rng, duration=duration, dt=dt)
+        task = replace(task, obstacles=_obstacles(args))
         if args.space is None:
             return task
         return replace(task, vias=tuple(replace(v, space=args.space) for v in task.vias))
@@ -327,7 +339,13 @@ def _resolve_task(args: argparse.Namespace, file: TaskFile | None = None) -> Tas
         cartesian=True if args.cartesian else None,
         seed=seed,
         space=args.space or "joint",
+        obstacles=_obstacles(args),
     )
+
+
+def _obstacles(args: argparse.Namespace) -> tuple:
+    """The --obstacle arguments as obstacles (a TaskError names a bad one)."""
+    return tuple(parse_obstacle(text) for text in args.obstacle)
 
 
 def _joint_names(text: str | None) -> list[str] | None:
@@ -354,6 +372,8 @@ def _overridden(spec: dict, args: argparse.Namespace) -> dict:
         text = getattr(args, key)
         if text is not None:
             given[key] = [float(x) for x in _parse_values(text, f"--{key.replace('_', '-')}")]
+    if args.obstacle:  # the command line's obstacles replace the file's
+        given["obstacles"] = [o.to_dict() for o in _obstacles(args)]
     if args.package_dir:
         given["package_dirs"] = [*spec.get("package_dirs", []), *args.package_dir]
     if args.via_point:  # the command line's vias replace the file's
@@ -405,3 +425,5 @@ def _print_task(task: Task) -> None:
         if landmark is not None and np.linalg.norm(p / 1e3 - landmark) > 1e-6:
             # Should not happen (IK reaches 1e-9 m); say so rather than print a silent mismatch.
             print(f"        (landmark {', '.join(f'{x * 1e3:.2f}' for x in landmark)} mm)")
+    for k, o in enumerate(task.obstacles):
+        print(f"{obstacle_label(o, k)}: {o.spec()}")

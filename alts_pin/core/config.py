@@ -71,6 +71,10 @@ class Config:
     # with a joint via's (docs/algorithm.md §14)
     weight_landmark: float | None = None
     weight_orientation: float | None = None
+    # with obstacles: w Σ_steps Σ_pairs max(0, margin − d)² per m², d the signed distances of
+    # the links' capsules to the obstacles and each other at a coarse set of steps (§15)
+    weight_clearance: float = 1e8
+    clearance_margin: float = 0.03  # m
 
     def __post_init__(self):
         for f in fields(self):
@@ -199,6 +203,8 @@ LEGACY = {
     "weight_basis": 0.1,
     "weight_landmark": None,
     "weight_orientation": None,
+    "weight_clearance": 1e8,
+    "clearance_margin": 0.03,
     "spread": 0.1,
 }
 
@@ -250,7 +256,11 @@ _RANGES: dict[str, tuple[tuple[float, bool], float]] = {
     "race": ((0, False), 100_000),
     "hold": ((0, False), 1e3),
     "ramp": ((0, False), 1e3),
-    **{f"weight_{t}": ((0, False), 1e16) for t in (*TERM_NAMES, "landmark", "orientation")},
+    **{
+        f"weight_{t}": ((0, False), 1e16)
+        for t in (*TERM_NAMES, "landmark", "orientation", "clearance")
+    },
+    "clearance_margin": ((0, False), 10),
 }
 
 

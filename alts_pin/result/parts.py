@@ -6,6 +6,7 @@ from dataclasses import dataclass, fields
 
 import numpy as np
 
+from ..collision_report import CollisionReport
 from ..core.problem import Update
 from ..limits import JointLimits
 
@@ -140,7 +141,7 @@ def percent(x: float) -> str:
 
 def _plain(value: object) -> object:
     """JSON-ready form of a part's value."""
-    if isinstance(value, _Part):
+    if isinstance(value, _Part | CollisionReport):
         return value.to_dict()
     if isinstance(value, np.ndarray):
         return value.tolist()

@@ -10,6 +10,7 @@ from dataclasses import fields
 import numpy as np
 
 from ..arguments import is_text
+from ..collision_report import CollisionReport
 from ..errors import ResultError
 from ..files import read_bounded
 from ..tasks import MAX_JOINTS, MAX_STEPS
@@ -242,6 +243,14 @@ class Reader:
             return None  # that limit is not given
         return self.num(v, where)
 
+    def collisions(self, d: object) -> CollisionReport | None:
+        if d is None:
+            return None
+        try:
+            return CollisionReport.from_dict(d, "collisions")
+        except ResultError as exc:
+            raise ResultError(f"{self.source} is not a valid alts-pin result: {exc}") from None
+
     def result(self, d: object) -> Result:
         required = tuple(f.name for f in fields(Result) if f.name in _REQUIRED)
         d = self.obj(d, "", required)
@@ -298,6 +307,7 @@ class Reader:
             else self.int_(d["best_update"], "best_update"),
             joint_space=self.joint_space(d.get("joint_space")),
             task=self.typed(d.get("task"), dict, "task", optional=True),
+            collisions=self.collisions(d.get("collisions")),
             **optional,
         )
 

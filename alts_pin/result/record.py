@@ -13,6 +13,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from .. import arguments
+from ..collision_report import CollisionReport
 from ..errors import AltsPinError, ResultError
 from ..files import write_atomic
 from .parts import (
@@ -92,6 +93,15 @@ class Result:
     # the task as a task file's dict (`alts_pin.taskfile`), its method, seed, options and
     # checks included: `plan --task-file RESULT.json` plans it again; None in older files
     task: dict | None = None
+    # the exact collision check at every step (alts_pin/collision.py); None in older files
+    collisions: CollisionReport | None = None
+
+    @property
+    def obstacles(self) -> tuple:
+        """The task's obstacles (alts_pin/obstacles.py), as its record holds them."""
+        from ..obstacles import obstacles_from_dicts
+
+        return obstacles_from_dicts((self.task or {}).get("obstacles", []))
 
     def to_dict(self) -> dict:
         """The JSON layout: plain lists, numbers and strings, keys in field order."""

@@ -39,7 +39,7 @@ def summary(result: Result) -> str:
         kinds = "position, velocity and acceleration" if accel else "position and velocity"
         unchecked = "" if accel else "; accelerations not checked (no limit given)"
         within = f"{_count(len(joints), 'joint')} within {kinds} limits"
-        return f"ok: {within}, every via passed{unchecked}"
+        return f"ok: {within}, every via passed{_clear(result)}{unchecked}"
     reasons = []
     exceeded = [(j, kind) for j in joints for kind in j.exceeded]
     if exceeded:
@@ -52,7 +52,28 @@ def summary(result: Result) -> str:
             f"{_count(len(unverified), 'joint')} unverified, no velocity limit known "
             f"({', '.join(unverified)})"
         )
+    spans = result.collisions.collisions if result.collisions is not None else ()
+    if spans:
+        deep = min(spans, key=lambda s: s.deepest.distance).deepest
+        how = f"{deep.depth_mm:.0f} mm deep" if deep.distance < 0 else "in contact"
+        reasons.append(
+            f"{_count(len(spans), 'collision')} (deepest: {deep.pair.label} at t = {deep.t:.2f} "
+            f"s, {how})"
+        )
     return "NOT OK: " + ("; ".join(reasons) or "a via point was missed")
+
+
+def _clear(result: Result) -> str:
+    """How the collision check passed: the closest approach, or why nothing was checked."""
+    report = result.collisions
+    if report is None:
+        return ""
+    if not report.verified:
+        return f"; collisions not checked ({report.note})"
+    c = report.closest
+    if c is None:
+        return ", no collision (no pair to check)"
+    return f", no collision (closest {1e3 * c.distance:.1f} mm: {c.pair.label} at {c.t:.2f} s)"
 
 
 def html(result: Result) -> str:

@@ -1,0 +1,78 @@
+"""Clearance as a term of the cost: a smooth penalty on the signed distances of the robot's links
+to the obstacles and to each other below a margin, at a coarse set of steps.
+
+    w Σ_s Σ_p max(0, margin − d_p(q_s))²,   each step s charged to step s − 1,
+
+with d (m) the distances the library computes for planned-joint values (`distances`: (B, D) →
+(B, P); `evaluate`: (B, D) → (d (B, P), ∂d/∂q (B, P, D))), never a Pinocchio object. It couples
+the joints and is not quadratic in the weights; its residuals √w·max(0, margin − d) and their
+Jacobian in q serve the Gauss–Newton reference (`core/gauss_newton.py`).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .terms import Term
+
+Distances = Callable[[np.ndarray], np.ndarray]
+Evaluate = Callable[[np.ndarray], tuple[np.ndarray, np.ndarray]]
+
+
+@dataclass(frozen=True)
+class Clearance(Term):
+    """The penalty at steps `at` (S,) below `margin` (m), `weight` per m²."""
+
+    at: np.ndarray = field(default_factory=lambda: np.zeros(0, int))
+    margin: float = 0.03
+    distances: Distances | None = field(default=None, repr=False, compare=False)
+    evaluate: Evaluate | None = field(default=None, repr=False, compare=False)
+
+    name = "clearance"
+    separable = False
+    quadratic = False
+
+    def needs(self, n, targets):
+        return {"q": np.asarray(self.at)}
+
+    def _per_via(self, q: np.ndarray) -> np.ndarray:
+        """The penalty of each checked step, (…, S), of planned-joint values q (…, D, S)."""
+        lead, d, s = q.shape[:-2], q.shape[-2], q.shape[-1]
+        flat = np.moveaxis(q, -1, -2).reshape(-1, d)  # (… · S, D): one batch for the library
+        short = np.maximum(self.margin - self.distances(flat), 0.0)
+        return self.weight * np.einsum("bp,bp->b", short, short).reshape(*lead, s)
+
+    def step_costs(self, sig, n, targets):
+        q = sig.full("q")[..., np.asarray(self.at)]
+        out = np.zeros((*q.shape[:-2], 1, n))  # one row: a coupled term has no joint of its own
+        out[..., 0, np.asarray(self.at) - 1] = self._per_via(q)
+        return out
+
+    def steps(self, sig, targets):
+        per = self._per_via(sig.get("q", self.at))
+        out = np.zeros((per.shape[0], sig.n))
+        out[:, np.asarray(self.at) - 1] = per
+        return out
+
+    def joints(self, sig, targets):
+        raise TypeError("clearance couples the joints: it has no per-joint value")
+
+    def residuals(self, n, targets):
+        return []
+
+    def gauss_newton(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Weighted residuals r (S·P,) and their Jacobian in q (S·P, D, S) at the planned
+        joints' values q (D, S): |r|² is the term (r = 0 and a zero row where d ≥ margin)."""
+        d_, s = q.shape
+        dist, jac = self.evaluate(q.T)  # (S, P), (S, P, D)
+        root = np.sqrt(self.weight)
+        active = dist < self.margin
+        r = root * np.where(active, self.margin - dist, 0.0)
+        p = dist.shape[1]
+        out = np.zeros((s, p, d_, s))
+        rows = -root * np.where(active[..., None], jac, 0.0)  # (S, P, D)
+        out[np.arange(s), :, :, np.arange(s)] = rows
+        return r.reshape(-1), out.reshape(s * p, d_, s)
