@@ -28,7 +28,7 @@ __all__ = ["CHECKED_STEPS", "DEFAULT_MARGIN", "Clearance", "clearance_term"]
 #: Clearance the cost asks for by default (m).
 DEFAULT_MARGIN = 0.03
 #: How many steps of a plan the clearance term reads (evenly spaced; the exact check reads all).
-CHECKED_STEPS = 50
+CHECKED_STEPS = 100
 
 
 class Clearance:

@@ -142,11 +142,24 @@ def plan(
         reach = check_vias(task, dmp, twin or problem, basis, tol, points_of(task), said)
         warnings += reach.warnings
         demo_q, w = _imitate(dmp, task, basis, demo, config)
+        start = None  # the learners' start where it is the local reference
         if twin is not None and m.solver != "exact":
             # in task space the learners adapt the joint-space plan of the same task (the
             # landmarks' IK, solved exactly): what they learn is the redundancy of the landmark
             w = reach.optimum.w
+            if problem.cost.weight("clearance") > 0:
+                # with obstacles they start from the local reference: from the joint-space plan,
+                # which runs through them, exploration alone ended 15-58 % above it (§15)
+                start = local_reference(dmp, basis, problem, twin, reach.optimum)
+                w = start.w
         rng = np.random.default_rng(seed)
+        if m.solver == "exact" and m.learns_basis and twin is not None:
+            # its basis search prices each basis by the exact optimum of a quadratic cost
+            raise ConfigError(
+                f"{method} searches bases by the exact optimum of a quadratic cost; this task's "
+                "cost is not quadratic (task-space vias or obstacles): plan it with ilwr-exact "
+                "or a learner"
+            )
         if m.solver == "exact":
             known = (
                 reach.optimum
@@ -161,7 +174,8 @@ def plan(
         fin = out.final
         checks.check_trajectory(task, fin.q[0].T, fin.qd[0].T, fin.qdd[0].T)
         # timed apart: not in plan_s
-        optimality = certificate(dmp, problem, out, reach if twin is None else None, twin)
+        known = start if start is not None and out.basis is basis else None
+        optimality = certificate(dmp, problem, out, reach if twin is None else None, twin, known)
         twin_plan = None if twin is None else _twin_plan(dmp, basis, twin, reach.optimum, fin)
     res = _result(task, method, seed, config, dmp, out, demo_q, plan_s, warnings, optimality)
     res.joint_space = twin_plan
@@ -202,6 +216,7 @@ def certificate(
     out: Learned,
     reach: Reach | None = None,
     twin: Problem | None = None,
+    reference=None,
     points: Targets | None = None,
 ):
     """How good a learned policy is: its cost against J* of its final basis (`core.optimum`;
@@ -209,9 +224,10 @@ def certificate(
     twin's optimum) and that against the any-trajectory bound (`core.bound`), both with the
     basis's basis term, so that cost ≥ optimum ≥ bound compare like with like; and how smooth
     it is: its Σ q̈² against the rest-to-rest minimum through the same points (the landmarks'
-    IK in task space; `core.bound.rest_to_rest`). What the via check computed is reused."""
+    IK in task space; `core.bound.rest_to_rest`). What the via check computed is reused, and
+    the local `reference` where the plan solved it already (the learners' start)."""
     t0 = time.perf_counter()
-    opt = out.optimum  # the exact methods solved it
+    opt = out.optimum if reference is None else reference  # solved already
     if opt is None and reach is not None and reach.basis is out.basis:
         opt = reach.optimum  # the learner kept its basis: J* was solved before it started
     if opt is None:

@@ -6,6 +6,7 @@ from __future__ import annotations
 import json
 from dataclasses import replace
 
+import numpy as np
 import pytest
 
 import alts_pin as ap
@@ -171,3 +172,62 @@ def test_the_viewer_draws_a_results_obstacles(scara):
     res = ap.plan(replace(task, obstacles=(obstacle,)), "ilwr-exact")
     cmds = page_commands(viz.animate(res).static_html())
     assert any(c["path"] == "/meshcat/obstacles/obstacle_1" for c in cmds)
+
+
+def _obstacle_clearance(task, res) -> float:
+    """The least distance (m) of the robot's collision geometry to the task's obstacles over
+    every step, by Pinocchio's own computeDistances."""
+    import pinocchio as pin
+
+    robot, geometry = task.robot, pin.GeometryModel()
+    for g in robot.collision_model.geometryObjects:
+        geometry.addGeometryObject(
+            pin.GeometryObject(g.name, g.parentJoint, g.placement, g.geometry)
+        )
+    n = geometry.ngeoms
+    for k, o in enumerate(task.obstacles):
+        geometry.addGeometryObject(pin.GeometryObject(f"o{k}", 0, o.placement, o.geometry()))
+        for i in range(n):
+            geometry.addCollisionPair(pin.CollisionPair(i, n + k))
+    data, gdata = robot.model.createData(), pin.GeometryData(geometry)
+    least = np.inf
+    for q in robot.model_q(task.full_q(res.q)):
+        pin.computeDistances(robot.model, data, geometry, gdata, q)
+        least = min(least, min(r.min_distance for r in gdata.distanceResults))
+    return least
+
+
+@pytest.mark.parametrize(
+    "method", ["ilwr-exact", "lwr-pi2", "ilwr-pi2", "ilwr-pi2-restart", "alts"]
+)
+def test_scara_plans_keep_the_margin_around_a_sphere_on_the_track(scara, method):
+    task, res = scara
+    blocked = replace(task, obstacles=(Sphere(tuple(res.ee_path[250]), 0.015),))
+    assert _obstacle_clearance(blocked, res) < -0.02  # the plan of before runs 25 mm into it
+    options = {} if method == "ilwr-exact" else {"updates": 40}
+    out = ap.plan(blocked, method, **options)
+    assert _obstacle_clearance(blocked, out) >= 0.03  # the default margin, on the geometry
+    assert out.ok and out.errors.vias[0].cartesian_mm < 1e-3
+    assert "clearance" in out.cost.terms and out.optimality.kind == "local"
+
+
+def test_ur5_plans_keep_the_margin_around_a_box_before_the_via():
+    task = ap.paper_task("ur5", via=1.5)
+    # a 10 cm cube on the tool's path at 0.9 s (the ilwr-exact plan's), 7 cm from the via's arm
+    box = Box((0.07728062770319838, 0.42679448858548785, 0.5026105690289486), (0.1, 0.1, 0.1))
+    blocked = replace(task, obstacles=(box,))
+    ref = ap.plan(blocked, "ilwr-exact")
+    assert _obstacle_clearance(blocked, ref) >= 0.028
+    for seed in range(5):
+        out = ap.plan(blocked, "ilwr-pi2", seed=seed, updates=20)
+        assert _obstacle_clearance(blocked, out) >= 0.028, seed
+        assert out.ok and out.cost.total <= 1.15 * ref.cost.total, seed
+
+
+def test_alts_exact_refuses_a_cost_that_is_not_quadratic(scara):
+    from alts_pin.errors import ConfigError
+
+    task, res = scara
+    blocked = replace(task, obstacles=(Sphere(tuple(res.ee_path[250]), 0.015),))
+    with pytest.raises(ConfigError, match=r"alts-exact searches bases .* plan it with ilwr-exact"):
+        ap.plan(blocked, "alts-exact")

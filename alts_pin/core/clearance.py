@@ -64,15 +64,15 @@ class Clearance(Term):
         return []
 
     def gauss_newton(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Weighted residuals r (S·P,) and their Jacobian in q (S·P, D, S) at the planned
-        joints' values q (D, S): |r|² is the term (r = 0 and a zero row where d ≥ margin)."""
+        """Weighted residuals r (A,) and their Jacobian in q (A, D, S) at the planned joints'
+        values q (D, S), one row per (step, pair) closer than the margin (the others are 0):
+        |r|² is the term."""
         d_, s = q.shape
         dist, jac = self.evaluate(q.T)  # (S, P), (S, P, D)
+        step, pair = np.nonzero(dist < self.margin)
+        if not len(step):  # all clear: one zero row (callers reshape by the row count)
+            return np.zeros(1), np.zeros((1, d_, s))
         root = np.sqrt(self.weight)
-        active = dist < self.margin
-        r = root * np.where(active, self.margin - dist, 0.0)
-        p = dist.shape[1]
-        out = np.zeros((s, p, d_, s))
-        rows = -root * np.where(active[..., None], jac, 0.0)  # (S, P, D)
-        out[np.arange(s), :, :, np.arange(s)] = rows
-        return r.reshape(-1), out.reshape(s * p, d_, s)
+        out = np.zeros((len(step), d_, s))
+        out[np.arange(len(step)), :, step] = -root * jac[step, pair]
+        return root * (self.margin - dist[step, pair]), out

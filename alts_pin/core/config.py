@@ -73,7 +73,7 @@ class Config:
     weight_orientation: float | None = None
     # with obstacles: w Σ_steps Σ_pairs max(0, margin − d)² per m², d the signed distances of
     # the links' capsules to the obstacles and each other at a coarse set of steps (§15)
-    weight_clearance: float = 1e8
+    weight_clearance: float = 1e9
     clearance_margin: float = 0.03  # m
 
     def __post_init__(self):
@@ -203,7 +203,7 @@ LEGACY = {
     "weight_basis": 0.1,
     "weight_landmark": None,
     "weight_orientation": None,
-    "weight_clearance": 1e8,
+    "weight_clearance": 1e9,
     "clearance_margin": 0.03,
     "spread": 0.1,
 }
