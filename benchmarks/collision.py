@@ -10,6 +10,10 @@
    hulls fitted; the meshes already read) and warm; a plan clear of the obstacles and one that
    runs through them; beside the same answer from `computeDistances` at every step.
 3. What one coal query costs per kind of pair (mesh–mesh, mesh–primitive, hull–primitive).
+4. The integrated plan: the same UR5 task planned with two obstacles on its path (a 10 cm box
+   at 0.9 s, a 5 cm ball at 3 s: the clearance term in the cost) and without, by `ilwr-exact`
+   and `ilwr-pi2`, in alternation: the ratio of their times, the final exact check's seconds
+   (`Result.timing["collision_s"]`) and the clearance each plan keeps.
 
 Medians of interleaved rounds with their min–max (benchmarks/timer.py); nothing is asserted.
 """
@@ -17,6 +21,7 @@ Medians of interleaved rounds with their min–max (benchmarks/timer.py); nothin
 import argparse
 import sys
 import time
+from dataclasses import replace
 
 import numpy as np
 import ours
@@ -150,6 +155,44 @@ def query_rows(task, res, obstacles) -> list[list[str]]:
     return [[k, str(len(v)), num(1e6 * float(np.median(v)))] for k, v in kinds.items() if v]
 
 
+def plan_scene(res) -> tuple:
+    """Two obstacles on the plan's tool path: a 10 cm box at 0.9 s (7 cm from the arm at the
+    via) and a 5 cm ball at 3 s."""
+    ee = np.asarray(res.ee_path)
+    return (Box(tuple(ee[90]), (0.1, 0.1, 0.1)), Sphere(tuple(ee[300]), 0.05))
+
+
+def integrated_rows(task, res, rounds: int, methods=("ilwr-exact", "ilwr-pi2")) -> list:
+    """Plan seconds with and without the two obstacles, alternating, and their ratio."""
+    blocked = replace(task, obstacles=plan_scene(res))
+    rows = []
+    for method in methods:
+        ap.plan(blocked, method, seed=0, updates=2)  # warm-up: capsules, meshes, hulls
+        free, held, checks = [], [], []
+        for _ in range(rounds):
+            for which, out in ((task, free), (blocked, held)):
+                t0 = time.perf_counter()
+                r = ap.plan(which, method, seed=0)
+                out.append(time.perf_counter() - t0)
+                if which is blocked:
+                    checks.append(r.timing["collision_s"])
+                    kept = check_collisions(
+                        task.robot,
+                        task.joints,
+                        r.t,
+                        r.q,
+                        task.q_fixed,
+                        blocked.obstacles,
+                        self_collision=False,
+                    ).min_clearance
+        a, b = Stat.of(free), Stat.of(held)
+        rows.append(
+            [method, a.text(), b.text(), f"{b.median / a.median:.2f}x", Stat.of(checks).text(),
+             f"{1000 * kept:.1f} mm"]
+        )  # fmt: skip
+    return rows
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--quick", action="store_true", help="fewer, shorter samples")
@@ -187,6 +230,10 @@ def main(argv: list[str] | None = None) -> int:
     print(table(heads, check_rows(task, res, settings)))
     print("\n3. One coal distance query (µs, median over the plan's steps)")
     print(table(["pair", "queries", "µs"], query_rows(task, res, scene(res, clear=False))))
+    print("\n4. The plan with two obstacles on its path against the same plan without (s)")
+    heads = ["method", "without", "with two obstacles", "ratio", "final check", "clearance kept"]
+    methods = ("ilwr-exact",) if args.quick else ("ilwr-exact", "ilwr-pi2")
+    print(table(heads, integrated_rows(task, res, settings["plans"], methods)))
     return 0
 
 

@@ -11,6 +11,7 @@ import pytest
 
 import alts_pin as ap
 from alts_pin.cli import main
+from alts_pin.collision import check_collisions
 from alts_pin.errors import TaskError
 from alts_pin.obstacles import Box, Sphere
 from alts_pin.result import Result
@@ -220,7 +221,15 @@ def test_ur5_plans_keep_the_margin_around_a_box_before_the_via():
     assert _obstacle_clearance(blocked, ref) >= 0.028
     for seed in range(5):
         out = ap.plan(blocked, "ilwr-pi2", seed=seed, updates=20)
-        assert _obstacle_clearance(blocked, out) >= 0.028, seed
+        # computeDistances on the meshes takes ~5 s a plan: seed 0 by it, the others by the
+        # exact check (equal to it at every step: tests/test_collision.py)
+        if seed == 0:
+            least = _obstacle_clearance(blocked, out)
+        else:
+            least = check_collisions(
+                task.robot, task.joints, out.t, out.q, task.q_fixed, (box,), self_collision=False
+            ).min_clearance
+        assert least >= 0.028, seed
         assert out.ok and out.cost.total <= 1.15 * ref.cost.total, seed
 
 

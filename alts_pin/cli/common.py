@@ -153,7 +153,13 @@ def certificate_line(r: Result, method: Method | None) -> str:
         grad = "" if o.gradient_norm is None else f", |∇J| {o.gradient_norm:.1e}"
         what = f"a local optimum of its basis (Gauss–Newton{grad})"
         # the bound leaves the landmarks out: it holds, but it is no measure of the basis
-        basis = f"no DMP trajectory costs less than {_num(o.bound)} (its landmarks left out)"
+        left = [
+            w
+            for k, w in (("landmark", "landmarks"), ("clearance", "clearance"))
+            if k in r.cost.terms
+        ]
+        out = " and ".join(left or ["landmarks"])
+        basis = f"no DMP trajectory costs less than {_num(o.bound)} (its {out} left out)"
     if method is not None and method.solver == "exact":
         return f"cost {_num(r.cost.total)} = {what}; {basis}"
     exact = _exact_twin(method)
