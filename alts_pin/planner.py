@@ -105,12 +105,14 @@ def plan(
     start to goal over the task duration. The same seed gives bitwise the same result. Every
     result carries its certificate (`Result.optimality`), computed after the plan's timing, and
     its safety verdict: `Result.limits` (velocity and position limits of the URDF, accelerations
-    against `acceleration_limit`, velocities also against `velocity_limit`) and `Result.ok`
-    (limits held, every moving joint's velocity limit known, every via within `via_tolerance`
-    = (rad, mm)); what fails is also a line of `Result.warnings`. Nothing is
-    raised for those: the caller decides (the CLI's --strict exits 3). `progress(u, U)` is
-    called before each PI² update u of U (the CLI's progress bar). `profile` names a set of
-    options (`core.config.PROFILES`: "paper" is the paper's protocol) that `options` override.
+    against `acceleration_limit`, velocities also against `velocity_limit`), `Result.collisions`
+    (the exact check at every step against `task.obstacles` and the robot itself) and
+    `Result.ok` (limits held, every moving joint's velocity limit known, every via within
+    `via_tolerance` = (rad, mm), no collision); what fails is also a line of
+    `Result.warnings`. Nothing is raised for those: the caller decides (the CLI's --strict exits
+    3). `progress(u, U)` is called before each PI² update u of U (the CLI's progress bar).
+    `profile` names a set of options (`core.config.PROFILES`: "paper" is the paper's protocol)
+    that `options` override.
     """
     arguments.plan_arguments(
         task, method, seed, demo, acceleration_limit, via_tolerance, progress, profile, options
@@ -125,6 +127,7 @@ def plan(
     with threadpool_limits(1):  # one thread: BLAS/OpenMP oversubscribed the 2 cores here
         dmp = make_dmp(m.kind, task, config)
         checks.check_grid(task, dmp)
+        checks.check_points_clear(task)
         problem = problem_of(task, config, dmp)
         # a task in task space: its joint-space twin (the landmarks' IK), start and comparison
         twin = None if problem.cost.quadratic else problem_of(joint_space_twin(task), config, dmp)
@@ -139,11 +142,24 @@ def plan(
         reach = check_vias(task, dmp, twin or problem, basis, tol, points_of(task), said)
         warnings += reach.warnings
         demo_q, w = _imitate(dmp, task, basis, demo, config)
+        start = None  # the learners' start where it is the local reference
         if twin is not None and m.solver != "exact":
             # in task space the learners adapt the joint-space plan of the same task (the
             # landmarks' IK, solved exactly): what they learn is the redundancy of the landmark
             w = reach.optimum.w
+            if problem.cost.weight("clearance") > 0:
+                # with obstacles they start from the local reference: from the joint-space plan,
+                # which runs through them, exploration alone ended 15-58 % above it (§15)
+                start = local_reference(dmp, basis, problem, twin, reach.optimum)
+                w = start.w
         rng = np.random.default_rng(seed)
+        if m.solver == "exact" and m.learns_basis and twin is not None:
+            # its basis search prices each basis by the exact optimum of a quadratic cost
+            raise ConfigError(
+                f"{method} searches bases by the exact optimum of a quadratic cost; this task's "
+                "cost is not quadratic (task-space vias or obstacles): plan it with ilwr-exact "
+                "or a learner"
+            )
         if m.solver == "exact":
             known = (
                 reach.optimum
@@ -158,7 +174,8 @@ def plan(
         fin = out.final
         checks.check_trajectory(task, fin.q[0].T, fin.qd[0].T, fin.qdd[0].T)
         # timed apart: not in plan_s
-        optimality = certificate(dmp, problem, out, reach if twin is None else None, twin)
+        known = start if start is not None and out.basis is basis else None
+        optimality = certificate(dmp, problem, out, reach if twin is None else None, twin, known)
         twin_plan = None if twin is None else _twin_plan(dmp, basis, twin, reach.optimum, fin)
     res = _result(task, method, seed, config, dmp, out, demo_q, plan_s, warnings, optimality)
     res.joint_space = twin_plan
@@ -178,6 +195,11 @@ def plan(
         velocity_limit,
     )
     res.warnings.extend(unsafe)
+    t1 = time.perf_counter()
+    res.collisions, clear = checks.collision_verdict(task, res.t, res.q)
+    res.timing["collision_s"] = time.perf_counter() - t1
+    res.ok = res.ok and clear
+    res.warnings.extend(line for line in res.collisions.warnings() if res.collisions.verified)
     return res
 
 
@@ -194,6 +216,7 @@ def certificate(
     out: Learned,
     reach: Reach | None = None,
     twin: Problem | None = None,
+    reference=None,
     points: Targets | None = None,
 ):
     """How good a learned policy is: its cost against J* of its final basis (`core.optimum`;
@@ -201,9 +224,10 @@ def certificate(
     twin's optimum) and that against the any-trajectory bound (`core.bound`), both with the
     basis's basis term, so that cost ≥ optimum ≥ bound compare like with like; and how smooth
     it is: its Σ q̈² against the rest-to-rest minimum through the same points (the landmarks'
-    IK in task space; `core.bound.rest_to_rest`). What the via check computed is reused."""
+    IK in task space; `core.bound.rest_to_rest`). What the via check computed is reused, and
+    the local `reference` where the plan solved it already (the learners' start)."""
     t0 = time.perf_counter()
-    opt = out.optimum  # the exact methods solved it
+    opt = out.optimum if reference is None else reference  # solved already
     if opt is None and reach is not None and reach.basis is out.basis:
         opt = reach.optimum  # the learner kept its basis: J* was solved before it started
     if opt is None:
