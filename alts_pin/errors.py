@@ -29,6 +29,16 @@ class PlanError(AltsPinError):
     """A plan that failed: learning diverged; the message says which option to change."""
 
 
+class LimitsError(PlanError):
+    """No plan within the robot's limits exists for the task's times: the message names the
+    smallest time scale (`--time-scale`) and, with vias, the earliest first via time that work.
+    `scale` holds that time scale (None where none up to the search's end works)."""
+
+    def __init__(self, message: str, scale: float | None = None):
+        super().__init__(message)
+        self.scale = scale
+
+
 class ExportError(AltsPinError):
     """An export that cannot be made: a thinning or stamp out of range, non-finite values."""
 

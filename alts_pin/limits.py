@@ -17,10 +17,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .core.problem import Bounds
 from .errors import TaskError
 from .robot import Robot
 
-__all__ = ["KINDS", "JointLimits", "LimitCheck", "check_limits", "limits_given"]
+__all__ = ["KINDS", "JointLimits", "LimitCheck", "check_limits", "limits_given", "plan_bounds"]
 
 KINDS = ("position", "velocity", "acceleration")
 _SLACK = 1e-9  # rounding: IK results sit on the limits exactly, integration may overshoot by ulps
@@ -167,6 +168,23 @@ def check_limits(
             )
         )
     return LimitCheck(tuple(out))
+
+
+def plan_bounds(
+    robot: Robot,
+    joints: Sequence[str],
+    velocity_limit: float | Sequence[float] | None = None,
+    acceleration_limit: float | Sequence[float] | None = None,
+) -> Bounds:
+    """The limits a plan of the planned `joints` is held to (`core.problem.Bounds`, (D,) each):
+    the URDF's position range, the velocities and accelerations of `limits_given`."""
+    idx = robot.joint_indices(joints)
+    vel, acc = limits_given(robot, joints, velocity_limit, acceleration_limit)
+    lower, upper = robot.lower[idx], robot.upper[idx]
+    ranged = np.isfinite(lower) & np.isfinite(upper) & (upper > lower)
+    return Bounds(
+        np.where(ranged, lower, -np.inf), np.where(ranged, upper, np.inf), vel[idx], acc[idx]
+    )
 
 
 def limits_given(

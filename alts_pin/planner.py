@@ -11,7 +11,7 @@ from typing import Literal
 import numpy as np
 from threadpoolctl import threadpool_limits
 
-from . import arguments, checks
+from . import arguments, checks, retime
 from . import demo as demo_mod
 from .core import exact
 from .core.alts import BasisLearning, evaluate, learn
@@ -21,9 +21,11 @@ from .core.dmp import DMP, demo_derivatives, fit_weights, minimum_jerk, target_f
 from .core.gauss_newton import local_optimum
 from .core.landmark import log3
 from .core.learner import Space, policy_phi
+from .core.limited import OutsideLimits, within_limits
 from .core.optimum import optimum
 from .core.problem import Learned, Problem, Targets
 from .errors import ConfigError, TaskError
+from .limits import plan_bounds
 from .problems import joint_space_twin, make_dmp, points_of, problem_of, scale_of
 from .reach import Reach, check_vias
 from .result import (
@@ -125,7 +127,8 @@ def plan(
     with threadpool_limits(1):  # one thread: BLAS/OpenMP oversubscribed the 2 cores here
         dmp = make_dmp(m.kind, task, config)
         checks.check_grid(task, dmp)
-        problem = problem_of(task, config, dmp)
+        bounds = plan_bounds(task.robot, task.joints, velocity_limit, acceleration_limit)
+        problem = problem_of(task, config, dmp, bounds)
         # a task in task space: its joint-space twin (the landmarks' IK), start and comparison
         twin = None if problem.cost.quadratic else problem_of(joint_space_twin(task), config, dmp)
         warnings = _unreachable_vias(task, problem.scale)
@@ -138,6 +141,8 @@ def plan(
         )
         reach = check_vias(task, dmp, twin or problem, basis, tol, points_of(task), said)
         warnings += reach.warnings
+        if twin is None and problem.targets.limits is not None:  # J* under the limits
+            reach = retime.held(task, config, m.kind, dmp, problem, reach, bounds)
         demo_q, w = _imitate(dmp, task, basis, demo, config)
         if twin is not None and m.solver != "exact":
             # in task space the learners adapt the joint-space plan of the same task (the
@@ -150,7 +155,10 @@ def plan(
                 if twin is None
                 else local_reference(dmp, basis, problem, twin, reach.optimum)
             )
-            out = exact.solve(dmp, problem, basis, w, config, rng, m.basis_learning, known=known)
+            try:
+                out = exact.solve(dmp, problem, basis, w, config, rng, m.basis_learning, known)
+            except OutsideLimits:  # the searched basis and the initial one both failed
+                raise retime.outside_error(task, config, m.kind, bounds, np.ones(1, bool)) from None
         else:
             tick = None if progress is None else lambda u: progress(u, config.updates)
             out = learn(dmp, problem, basis, w, config, rng, m.dual, m.basis_learning, tick)
@@ -212,6 +220,8 @@ def certificate(
             if twin is None
             else local_reference(dmp, out.basis, problem, twin)
         )
+    if twin is None:  # the reference under the limits where the plan is held to them
+        opt = within_limits(dmp, out.basis, problem, opt)[0]
     basis_term = opt.terms.get("basis", 0.0)
     lower = bound(dmp, problem).total + basis_term
     cost = float(out.final.total[0])

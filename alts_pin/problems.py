@@ -12,7 +12,7 @@ import numpy as np
 from .core import cost as cost_mod
 from .core.config import TERM_NAMES, Config
 from .core.dmp import DMP
-from .core.problem import Problem, Targets
+from .core.problem import Bounds, Problem, Targets
 from .landmarks import landmark_term
 from .tasks import Task
 
@@ -49,10 +49,13 @@ def make_dmp(kind: str, task: Task, config: Config) -> DMP:
     )
 
 
-def make_cost(task: Task, config: Config) -> cost_mod.Cost:
+def make_cost(task: Task, config: Config, limited: bool = False) -> cost_mod.Cost:
     """The cost of the config's weights (`weight_NAME`): the joint-space vias exact where asked
-    (or priced), the end at rest exact where asked, and the task-space vias' landmark term."""
+    (or priced), the end at rest exact where asked, the task-space vias' landmark term, and
+    the limit term where the plan is `limited` (held to the robot's limits)."""
     weights = {name: getattr(config, f"weight_{name}") for name in TERM_NAMES}
+    if not limited:
+        weights["limits"] = 0.0
     joint_vias = any(v.space == "joint" for v in task.vias)
     if not joint_vias:  # nothing to price
         weights["via"] = 0.0
@@ -72,15 +75,17 @@ def make_cost(task: Task, config: Config) -> cost_mod.Cost:
     return cost_mod.Cost((*terms[:at], landmark, *terms[at:]))
 
 
-def problem_of(task: Task, config: Config, dmp: DMP) -> Problem:
+def problem_of(task: Task, config: Config, dmp: DMP, limits: Bounds | None = None) -> Problem:
     """The task as the core sees it: start, goal, via targets on the grid, forcing scale, the
-    cost and the goal system's drive."""
+    cost and the goal system's drive; held to `limits` where given (with limits="plan")."""
     x0, g = np.asarray(task.start, float), np.asarray(task.goal, float)
     joint = [k for k, v in enumerate(task.vias) if v.space == "joint"]
-    cost = make_cost(task, config)
-    return Problem(
-        x0, _targets(task, joint), scale_of(x0, g, config), cost, dmp.goal_forcing(x0, g)
-    )
+    limits = limits if config.limits == "plan" else None
+    cost = make_cost(task, config, limits is not None)
+    targets = _targets(task, joint)
+    if limits is not None:
+        targets = replace(targets, limits=limits)
+    return Problem(x0, targets, scale_of(x0, g, config), cost, dmp.goal_forcing(x0, g))
 
 
 def points_of(task: Task) -> Targets:

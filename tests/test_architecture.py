@@ -18,7 +18,7 @@ FLOORS = {
     **dict.fromkeys(("problems", "landmarks", "taskfile"), 2),
     **dict.fromkeys(("obstacles", "capsules", "kinematics", "distance", "pairs", "proximity"), 2),
     **dict.fromkeys(("clearance", "collision", "collision_scene", "collision_report"), 2),
-    **dict.fromkeys(("checks", "planner"), 2),
+    **dict.fromkeys(("checks", "planner", "retime"), 2),
     **dict.fromkeys(("plots", "viz", "paper"), 3),
     **dict.fromkeys(("cli", "__main__"), 4),
 }

@@ -149,6 +149,8 @@ def certificate_line(r: Result, method: Method | None) -> str:
     o = r.optimality
     basis = f"that basis is within {percent(o.basis_gap)} of any DMP trajectory"
     what = "the optimum of its basis"
+    if o.kind == "limited":  # the limits bind: J* of the QP (core/limited.py)
+        what = "the optimum of its basis under the robot's limits"
     if o.kind == "local":  # a cost that is not quadratic in w: no exact minimum to name
         grad = "" if o.gradient_norm is None else f", |∇J| {o.gradient_norm:.1e}"
         what = f"a local optimum of its basis (Gauss–Newton{grad})"

@@ -16,6 +16,7 @@ from ..core.config import PROFILES, Config
 from ..paper.grid import TASKS
 from ..paper.presets import DEFAULT_VIA_TIME, paper_task
 from ..planner import METHODS, plan
+from ..retime import MAX_SCALE, smallest_scale, stretched
 from ..taskfile import TaskFile, read_task_file
 from ..tasks import Task, make_task, via_pairs
 from ..urdf import load_robot
@@ -171,6 +172,20 @@ def _add_planner_options(pl: argparse.ArgumentParser) -> None:
         "it tightens the URDF's limits and stands in where the URDF has none",
     )
     s.add_argument(
+        "--limits",
+        choices=("plan", "check"),
+        help="plan (default; check with --profile paper or eq31): the plan is held to the "
+        "robot's limits (position range, velocity, and acceleration where given), the exact "
+        "methods by a QP, the learners by a limit term; check: plan freely, check after",
+    )
+    s.add_argument(
+        "--time-scale",
+        metavar="S|auto",
+        help="stretch the task's duration and via times by S (velocities fall as 1/S, "
+        "accelerations as 1/S²); auto: the smallest S >= 1 at which a plan within the limits "
+        "exists (said in one line)",
+    )
+    s.add_argument(
         "--via-tolerance",
         metavar="RAD,MM",
         help="a via counts as passed within this joint and Cartesian error (default 1e-3,1)",
@@ -187,15 +202,27 @@ def run(args: argparse.Namespace) -> int:
 def _run(args: argparse.Namespace, data: object) -> int:
     file = read_task_file(args.task_file) if args.task_file else None
     task = _resolve_task(args, file)
+    given = planner_options(args)
+    if args.limits is not None:
+        given["limits"] = args.limits
+    # the command line's --profile replaces the file's profile and options; the rest add to them
+    options = given if file is None or "profile" in given else file.options() | given
+    checks = {} if file is None else file.checks
+    method = _first(args.method, file and file.method, "alts")
+    velocity_limit = _first(
+        _optional_values(args.velocity_limit, "--velocity-limit"), checks.get("velocity_limit")
+    )
+    acceleration_limit = _first(
+        _optional_values(args.acceleration_limit, "--acceleration-limit"),
+        checks.get("acceleration_limit"),
+    )
+    if args.time_scale is not None:
+        task = _retimed(task, args.time_scale, method, velocity_limit, acceleration_limit, options)
     _print_task(task)
     if args.task_only:
         return 0
     if args.html or args.view:  # the meshes load (or fail, named) before the plan is made
         check_view(task.robot, task.n_steps, task.dt)
-    given = planner_options(args)
-    # the command line's --profile replaces the file's profile and options; the rest add to them
-    options = given if file is None or "profile" in given else file.options() | given
-    checks = {} if file is None else file.checks
     demo = None
     if args.demo:
         demo = demo_mod.read_csv(
@@ -214,17 +241,11 @@ def _run(args: argparse.Namespace, data: object) -> int:
     with _progress_bar(args.progress or sys.stderr.isatty()) as progress:
         result = plan(
             task,
-            _first(args.method, file and file.method, "alts"),
+            method,
             seed=_first(args.seed, file and file.seed, 0),
             demo=demo,
-            acceleration_limit=_first(
-                _optional_values(args.acceleration_limit, "--acceleration-limit"),
-                checks.get("acceleration_limit"),
-            ),
-            velocity_limit=_first(
-                _optional_values(args.velocity_limit, "--velocity-limit"),
-                checks.get("velocity_limit"),
-            ),
+            acceleration_limit=acceleration_limit,
+            velocity_limit=velocity_limit,
             via_tolerance=tuple(float(x) for x in tolerance),
             progress=progress,
             **options,
@@ -233,6 +254,35 @@ def _run(args: argparse.Namespace, data: object) -> int:
     write_outputs(result, task, args, data)
     code = view(result, args, task.robot)
     return say_verdict(result, args.strict) or code
+
+
+def _retimed(task: Task, text: str, method: str, velocity, acceleration, options) -> Task:
+    """The task stretched by --time-scale S, or by the smallest S that works (auto)."""
+    if text.strip().lower() == "auto":
+        scale = smallest_scale(
+            task,
+            method,
+            velocity_limit=velocity,
+            acceleration_limit=acceleration,
+            **{k: v for k, v in options.items() if k != "limits"},
+        )
+        if scale is None:
+            raise UsageError(
+                f"--time-scale auto: no time scale up to {MAX_SCALE:g} gives a plan within the "
+                "limits; check the limits (--velocity-limit, --acceleration-limit)"
+            )
+    else:
+        scale = float(_parse_values(text, "--time-scale")[0])
+        if not scale > 0 or "," in text:
+            raise UsageError(f"--time-scale: expected a positive number or auto, got {text!r}")
+    out = stretched(task, scale)
+    auto = text.strip().lower() == "auto"
+    how = " (the smallest at which a plan within the limits exists)" if auto else ""
+    print(
+        f"time scale {out.duration / task.duration:.4g}{how}: duration {out.duration:g} s"
+        + "".join(f", via {v.t:g} s" for v in out.vias)
+    )
+    return out
 
 
 def _first(*values: object) -> object:

@@ -10,7 +10,7 @@ import numpy as np
 from ..errors import ConfigError
 
 #: The cost's terms that have a weight option `weight_NAME` (`--set weight.NAME=…`).
-TERM_NAMES = ("acceleration", "jerk", "forcing", "via", "terminal", "basis")
+TERM_NAMES = ("acceleration", "jerk", "forcing", "via", "terminal", "basis", "limits")
 
 
 @dataclass(frozen=True)
@@ -67,6 +67,12 @@ class Config:
     weight_via: float = 1e10  # w Σ (q_m − v)² of soft vias, eq. (31)'s 1e10
     weight_terminal: float = 1e3  # w (q̇_N² + (q_N − g)²) of a soft end, eq. (31)'s 1e3
     weight_basis: float = 0.1  # w Σ |G_t|², eq. (31)'s basis term (a constant of the basis)
+    # w Σ max(0, r − 1)² of each limit's used share r at every state: the learners' limit term
+    # where the plan holds the limits (docs/algorithm.md §15); 0 with limits="check"
+    weight_limits: float = 1e8
+    # "plan": the plan is held to the robot's limits (the exact methods: a QP; the learners: the
+    # limit term); "check": the limits are checked after planning only, as the paper's protocol
+    limits: str = "plan"
     # task-space vias (landmarks): per m² and per rad²; None: weight_via in units consistent
     # with a joint via's (docs/algorithm.md §14)
     weight_landmark: float | None = None
@@ -158,6 +164,7 @@ EQ31 = {
     "vias": "soft",
     "rest": False,
     "weight_forcing": 1.0,
+    "limits": "check",
 }
 
 #: Named sets of options. "eq31": the learners of the default profile on the paper's formulation
@@ -200,6 +207,7 @@ LEGACY = {
     "weight_landmark": None,
     "weight_orientation": None,
     "spread": 0.1,
+    "weight_limits": 1e8,  # (limits="check" there: the weight prices nothing)
 }
 
 _CHOICES = {
@@ -207,6 +215,7 @@ _CHOICES = {
     "gating": ("ramp", "sigmoid"),
     "goal_system": ("min-jerk", "step"),
     "vias": ("exact", "soft"),
+    "limits": ("plan", "check"),
 }
 
 

@@ -45,8 +45,9 @@ class Cost:
     @property
     def quadratic(self) -> bool:
         """Every priced term is a sum of squares of affine functions of the weights (or a
-        constant of the basis): one least-squares solve finds the optimum."""
-        return all(t.quadratic or isinstance(t, BasisTerm) for t in self.priced)
+        constant of the basis, or a limit, held as inequalities: `core/limited.py`): one
+        least-squares solve (a QP under limits) finds the optimum."""
+        return all(t.quadratic or t.bound or isinstance(t, BasisTerm) for t in self.priced)
 
     def weight(self, name: str) -> float:
         """The weight of term `name`, 0 if the cost has none."""

@@ -22,6 +22,8 @@ bound (`core.bound`): no basis can gain more there. Centres stay in [0, 1] and w
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 
 from . import alts
@@ -30,6 +32,7 @@ from .bound import bound
 from .config import Config
 from .dmp import DMP
 from .learner import Space, policy_phi
+from .limited import OutsideLimits, within_limits
 from .optimum import Optimum, affine_of, optimum
 from .problem import BasisTrial, Learned, Problem, Rollouts, Signals, Targets
 from .response import constraints_of
@@ -63,13 +66,32 @@ def solve(
     initial = alts.evaluate(dmp, start, problem, policy_phi(start, w0))
     trials: list[BasisTrial] = []
     if basis_learning == "gmm":
-        basis, trials = search_basis(dmp, problem, basis, config, rng, known)
+        # the basis is searched on J* without the limits (its gradient is the envelope
+        # theorem's on the equalities), then solved under them below
+        plain = replace(problem, targets=replace(problem.targets, limits=None))
+        basis, trials = search_basis(dmp, plain, basis, config, rng, _plain(known))
     elif basis_learning != "none":
         raise ValueError(f"an exact solve has no {basis_learning!r} basis learning")
     opt = known if known is not None and basis is start.basis else optimum(dmp, basis, problem)
+    opt, outside = within_limits(dmp, basis, problem, opt)
+    if basis is not start.basis and (outside.any() or opt.kind == "limited"):
+        # the searched basis was best without the limits: a joint keeps the initial one
+        # where that holds them and the searched one does not, or does so at a lower J*
+        first, out0 = within_limits(dmp, start.basis, problem, known)
+        take = ~out0 & (outside | (first.per_joint < opt.per_joint))
+        if take.any():
+            basis = _mix(basis, start.basis, take)
+            opt, outside = within_limits(dmp, basis, problem)
+    if outside.any():
+        raise OutsideLimits(np.flatnonzero(outside))
     space = start if basis is start.basis else Space.of(dmp, basis, dual=False)
     final = alts.evaluate(dmp, space, problem, policy_phi(space, opt.w))
     return Learned(basis, opt.w, final, initial, [], trials, 0, opt)
+
+
+def _plain(opt: Optimum | None) -> Optimum | None:
+    """An optimum as the search without limits knows it (the unconstrained one)."""
+    return None if opt is None or opt.kind == "limited" else opt
 
 
 def search_basis(
@@ -259,7 +281,12 @@ def _wide(problem: Problem, c: int) -> Problem:
     tg = problem.targets
     return Problem(
         np.tile(problem.x0, c),
-        Targets(np.tile(tg.goal, c), tg.via_index, np.tile(tg.via_q, (1, c))),
+        Targets(
+            np.tile(tg.goal, c),
+            tg.via_index,
+            np.tile(tg.via_q, (1, c)),
+            None if tg.limits is None else tg.limits.tiled(c),
+        ),
         np.tile(problem.scale, c),
         problem.cost,
         None if problem.drive is None else np.tile(problem.drive, (c, 1)),
@@ -271,7 +298,12 @@ def _joints(problem: Problem, keep: np.ndarray) -> Problem:
     tg = problem.targets
     return Problem(
         problem.x0[keep],
-        Targets(tg.goal[keep], tg.via_index, tg.via_q[:, keep]),
+        Targets(
+            tg.goal[keep],
+            tg.via_index,
+            tg.via_q[:, keep],
+            None if tg.limits is None else tg.limits.of(keep),
+        ),
         problem.scale[keep],
         problem.cost,
         None if problem.drive is None else problem.drive[keep],

@@ -16,7 +16,7 @@ weight vectors, so it follows whatever forcing form `evaluate` uses.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -41,8 +41,13 @@ class Optimum:
     per_joint: np.ndarray  # (D,) every term per joint, basis term included; sums to total
     multipliers: np.ndarray | None = None  # (D, R) of the constraints at w* (KKT), or None
     constraints: Constraints | None = None  # the policies that meet them, on this basis
-    kind: str = "optimum"  # "optimum": the exact minimum; "local": a local one (Gauss–Newton)
+    # "optimum": the exact minimum; "local": a local one (Gauss–Newton); "limited": the exact
+    # minimum under the limits, some of them active (`core/limited.py`)
+    kind: str = "optimum"
     gradient_norm: float | None = None  # |∇J| where it is a local optimum
+    # what it was solved from (the unit rollouts, residual rows and blocks): a solve under the
+    # limits reuses them
+    parts: tuple | None = field(default=None, repr=False, compare=False)
 
 
 def optimum(dmp: DMP, basis: Basis, problem: Problem) -> Optimum:
@@ -61,6 +66,14 @@ def optimum(dmp: DMP, basis: Basis, problem: Problem) -> Optimum:
         cons = Constraints.of(affine_of(units, held, dmp.dt), held)
     w, lam = _solve(rows, cons)
     w = np.where((problem.scale != 0)[:, None], w, 0.0)  # no forcing: w has no effect, take 0
+    return priced(problem, space, n, (units, rows, blocks), w, lam, cons)
+
+
+def priced(problem: Problem, space: Space, n: int, parts: tuple, w, lam, cons) -> Optimum:
+    """The optimum record of the weights w (D, P): the cost per term and joint from the
+    residual rows of `parts` (unit rollouts, rows, blocks), the via errors."""
+    units, rows, blocks = parts
+    cost, tg = problem.cost, problem.targets
     r = rows[..., 0] + np.einsum("drp,dp->dr", rows[..., 1:], w)  # (D, R) residuals at w*
     per_term = {t.name: 0.0 for t in cost.priced if t.quadratic}
     for k, rows_k in blocks:
@@ -78,6 +91,7 @@ def optimum(dmp: DMP, basis: Basis, problem: Problem) -> Optimum:
         per_joint=per_joint,
         multipliers=lam,
         constraints=cons,
+        parts=parts if tg.limits is not None else None,  # kept only where a QP may follow
     )
 
 

@@ -17,12 +17,49 @@ if TYPE_CHECKING:  # the types only: cost imports the terms, which import this m
 
 
 @dataclass(frozen=True)
+class Bounds:
+    """The limits a plan is held to, per joint (D,): lower ≤ q ≤ upper, |q̇| ≤ velocity,
+    |q̈| ≤ acceleration; ±inf where a joint has no such limit."""
+
+    lower: np.ndarray
+    upper: np.ndarray
+    velocity: np.ndarray
+    acceleration: np.ndarray
+
+    def tiled(self, c: int) -> Bounds:
+        """The bounds of c copies of the joints (bases stacked along the joints)."""
+        return Bounds(*(np.tile(a, c) for a in self.arrays))
+
+    def of(self, keep: np.ndarray) -> Bounds:
+        """The bounds of the joints `keep` (a mask or indices)."""
+        return Bounds(*(a[keep] for a in self.arrays))
+
+    @property
+    def arrays(self) -> tuple[np.ndarray, ...]:
+        return self.lower, self.upper, self.velocity, self.acceleration
+
+    def inverse(self) -> dict[str, tuple[np.ndarray, np.ndarray]]:
+        """Per signal, (centre, 1 / half-width) per joint, both 0 where it has no limit: the
+        used share of a limit is |x − centre| / half-width (a ratio > 1 exceeds it)."""
+        finite = np.isfinite(self.lower) & np.isfinite(self.upper) & (self.upper > self.lower)
+        mid = np.where(finite, 0.5 * (self.lower + self.upper), 0.0)
+        half = np.where(finite, 0.5 * (self.upper - self.lower), 1.0)
+        out = {"q": (mid, np.where(finite, 1.0 / half, 0.0))}
+        for name, lim in (("qd", self.velocity), ("qdd", self.acceleration)):
+            given = np.isfinite(lim) & (lim > 0)
+            out[name] = (np.zeros_like(lim), np.where(given, 1.0 / np.where(given, lim, 1.0), 0.0))
+        return out
+
+
+@dataclass(frozen=True)
 class Targets:
-    """What a cost measures against: goal (D,), via state indices (V,) and values (V, D)."""
+    """What a cost measures against: goal (D,), via state indices (V,) and values (V, D), and
+    the limits the plan is held to (None: checked after planning only)."""
 
     goal: np.ndarray
     via_index: np.ndarray
     via_q: np.ndarray
+    limits: Bounds | None = None
 
 
 @dataclass(frozen=True)

@@ -131,9 +131,14 @@ class Response:
             sig = Signals(self.basis_step.shape[0], self.dt, x=x, layout=self._apart_layout)
             for t in others:
                 if t.separable and not self.coupled:
-                    out = out + t.joints(sig, tg)
+                    v = t.joints(sig, tg)
                 else:
-                    out = out + t.steps(sig, tg).sum(axis=-1, keepdims=True)
+                    v = t.steps(sig, tg).sum(axis=-1, keepdims=True)
+                # a term 0 for every rollout (the limit term within the limits) is not added:
+                # `+` would give the sum another memory layout, and the order of the learner's
+                # later sums over its axes (their bits) follows that layout
+                if v.any():
+                    out = out + v
         out = out + (self.basis_joint.sum() if self.coupled else self.basis_joint)
         return np.broadcast_to(out, (eps.shape[0], d)) if self.coupled else out
 

@@ -48,6 +48,7 @@ class Term:
     name = ""
     separable = True
     quadratic = True
+    bound = False  # a limit: the exact solve holds it as inequalities (`core/limited.py`)
 
     @property
     def constraint(self) -> bool:
@@ -229,7 +230,65 @@ class BasisTerm(Term):
         return []
 
 
+class LimitTerm(Term):
+    """w Σ max(0, r − 1)² over every state of each limit's used share r (`Bounds.inverse`:
+    position, |q̇|, |q̈|), charged as a state cost (q_{j+1}, q̇_{j+1}, q̈_j → step j; q̈_N to step
+    N − 1): exactly 0 while a rollout is within its limits. A hinge, not quadratic: the learners
+    price it, the exact methods hold the limits as inequality constraints (`core/limited.py`)."""
+
+    name = "limits"
+    quadratic = False
+    bound = True
+    #: the used share the hinge starts at: below 1, so that what a penalty leaves of a violation
+    #: (≈ the quadratic terms' pull / w) stays inside the limit
+    onset = 0.98
+
+    def needs(self, n, targets):
+        if targets.limits is None:
+            return {}
+        return {s: _limit_steps(s, n) for s, (_, k) in targets.limits.inverse().items() if k.any()}
+
+    def _per_step(self, get, n: int, targets, shape) -> np.ndarray:
+        """Its value per joint and step (…, D, N); `get(signal, steps)` reads the rollouts."""
+        out = np.zeros(shape)
+        if targets.limits is None:
+            return out
+        for s, (mid, k) in targets.limits.inverse().items():
+            if not k.any():
+                continue
+            x = get(s, _limit_steps(s, n))
+            e = np.maximum(np.abs(x - mid[:, None]) * k[:, None] - self.onset, 0.0)
+            e *= e
+            if s == "qdd":  # q̈_0 … q̈_N: the last to the last step
+                out += e[..., :n]
+                out[..., n - 1] += e[..., n]
+            else:
+                out += e
+        return self.weight * out
+
+    def step_costs(self, sig, n, targets):
+        q = sig.full("q")
+        return self._per_step(lambda s, st: sig.full(s)[..., st], n, targets, q[..., :n].shape)
+
+    def steps(self, sig, targets):
+        k, d = sig.x.shape[:2]
+        return self._per_step(sig.get, sig.n, targets, (k, d, sig.n)).sum(axis=1)
+
+    def joints(self, sig, targets):
+        k, d = sig.x.shape[:2]
+        return self._per_step(sig.get, sig.n, targets, (k, d, sig.n)).sum(axis=-1)
+
+    def residuals(self, n, targets):
+        return []
+
+
+def _limit_steps(signal: str, n: int) -> np.ndarray:
+    """The states a limit is priced at: q and q̇ from state 1 (state 0 is the start, at rest,
+    which no weight moves), q̈ at every state."""
+    return np.arange(n + 1) if signal == "qdd" else np.arange(1, n + 1)
+
+
 #: Every term with a weight option, by name (`--set weight.NAME=…`): where a new term is added.
 TERMS: dict[str, type[Term]] = {
-    t.name: t for t in (Acceleration, Jerk, Forcing, Via, Terminal, BasisTerm)
+    t.name: t for t in (Acceleration, Jerk, Forcing, Via, Terminal, BasisTerm, LimitTerm)
 }

@@ -204,8 +204,8 @@ class Reader:
         later = ("acceleration", "smooth_bound", "smoothness", "gradient_norm")  # added later
         d = self.obj(d, "optimality", tuple(k for k in keys if k not in later))
         kind = self.typed(d.get("kind", "optimum"), str, "optimality.kind")
-        if kind not in ("optimum", "local"):
-            raise self.fail("optimality.kind", f"must be optimum or local, got {kind!r}")
+        if kind not in ("optimum", "local", "limited"):
+            raise self.fail("optimality.kind", f"must be optimum, local or limited, got {kind!r}")
         values = {
             k: None if k in later and d.get(k) is None else self.num(d[k], f"optimality.{k}")
             for k in keys

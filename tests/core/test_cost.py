@@ -106,6 +106,6 @@ def test_a_zero_weight_switches_its_term_off_and_names_are_the_options():
     assert [t.name for t in cost.terms] == ["acceleration", "via", "terminal"]
     assert [t.name for t in cost.constraints] == ["terminal"]
     assert cost.weight("forcing") == 0.0 and cost.separable and cost.quadratic
-    assert set(TERMS) == {"acceleration", "jerk", "forcing", "via", "terminal", "basis"}
+    assert set(TERMS) == {"acceleration", "jerk", "forcing", "via", "terminal", "basis", "limits"}
     with pytest.raises(ValueError, match="once"):
         Cost((Acceleration(1.0), Acceleration(2.0)))
