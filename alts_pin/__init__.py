@@ -13,6 +13,7 @@ from .errors import (
     ConfigError,
     ExportError,
     IKError,
+    LimitsError,
     OutputError,
     PlanError,
     ResultError,
@@ -36,6 +37,7 @@ if TYPE_CHECKING:  # what type checkers see; at run time `__getattr__` loads the
         ViaError,
         ViaPoint,
     )
+    from .retime import retimed, smallest_scale, stretched
     from .robot import Robot
     from .tasks import Task, Via, make_task
     from .urdf import load_robot
@@ -67,6 +69,7 @@ _LAZY = {
     "make_task": ".tasks",
     "load_robot": ".urdf",
     "paper_task": ".paper.presets",
+    **dict.fromkeys(("retimed", "smallest_scale", "stretched"), ".retime"),
 }
 
 __all__ = [  # a literal list: type checkers read the public names from it
@@ -82,6 +85,7 @@ __all__ = [  # a literal list: type checkers read the public names from it
     "IKError",
     "LearnedBasis",
     "Limits",
+    "LimitsError",
     "Method",
     "Optimality",
     "OutputError",
@@ -100,6 +104,9 @@ __all__ = [  # a literal list: type checkers read the public names from it
     "make_task",
     "paper_task",
     "plan",
+    "retimed",
+    "smallest_scale",
+    "stretched",
 ]
 
 

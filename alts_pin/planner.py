@@ -24,6 +24,7 @@ from .core.learner import Space, policy_phi
 from .core.limited import OutsideLimits, within_limits
 from .core.optimum import optimum
 from .core.problem import Learned, Problem, Targets
+from .core.terms import LEARNER_ONSET
 from .errors import ConfigError, TaskError
 from .limits import plan_bounds
 from .problems import joint_space_twin, make_dmp, points_of, problem_of, scale_of
@@ -128,7 +129,8 @@ def plan(
         dmp = make_dmp(m.kind, task, config)
         checks.check_grid(task, dmp)
         bounds = plan_bounds(task.robot, task.joints, velocity_limit, acceleration_limit)
-        problem = problem_of(task, config, dmp, bounds)
+        onset = 1.0 if m.solver == "exact" else LEARNER_ONSET  # a penalty's margin
+        problem = problem_of(task, config, dmp, bounds, onset)
         # a task in task space: its joint-space twin (the landmarks' IK), start and comparison
         twin = None if problem.cost.quadratic else problem_of(joint_space_twin(task), config, dmp)
         warnings = _unreachable_vias(task, problem.scale)
@@ -142,7 +144,7 @@ def plan(
         reach = check_vias(task, dmp, twin or problem, basis, tol, points_of(task), said)
         warnings += reach.warnings
         if twin is None and problem.targets.limits is not None:  # J* under the limits
-            reach = retime.held(task, config, m.kind, dmp, problem, reach, bounds)
+            reach = retime.held(task, (profile, options), m.kind, dmp, problem, reach, bounds)
         demo_q, w = _imitate(dmp, task, basis, demo, config)
         if twin is not None and m.solver != "exact":
             # in task space the learners adapt the joint-space plan of the same task (the
@@ -158,7 +160,9 @@ def plan(
             try:
                 out = exact.solve(dmp, problem, basis, w, config, rng, m.basis_learning, known)
             except OutsideLimits:  # the searched basis and the initial one both failed
-                raise retime.outside_error(task, config, m.kind, bounds, np.ones(1, bool)) from None
+                raise retime.outside_error(
+                    task, (profile, options), m.kind, bounds, np.ones(1, bool)
+                ) from None
         else:
             tick = None if progress is None else lambda u: progress(u, config.updates)
             out = learn(dmp, problem, basis, w, config, rng, m.dual, m.basis_learning, tick)

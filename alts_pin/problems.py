@@ -75,13 +75,20 @@ def make_cost(task: Task, config: Config, limited: bool = False) -> cost_mod.Cos
     return cost_mod.Cost((*terms[:at], landmark, *terms[at:]))
 
 
-def problem_of(task: Task, config: Config, dmp: DMP, limits: Bounds | None = None) -> Problem:
+def problem_of(
+    task: Task, config: Config, dmp: DMP, limits: Bounds | None = None, onset: float = 1.0
+) -> Problem:
     """The task as the core sees it: start, goal, via targets on the grid, forcing scale, the
-    cost and the goal system's drive; held to `limits` where given (with limits="plan")."""
+    cost and the goal system's drive; held to `limits` where given (with limits="plan"), its
+    limit term from the share `onset` of each (`LimitTerm`)."""
     x0, g = np.asarray(task.start, float), np.asarray(task.goal, float)
     joint = [k for k, v in enumerate(task.vias) if v.space == "joint"]
     limits = limits if config.limits == "plan" else None
     cost = make_cost(task, config, limits is not None)
+    if onset != 1.0:
+        cost = cost_mod.Cost(
+            tuple(replace(t, onset=onset) if t.name == "limits" else t for t in cost.terms)
+        )
     targets = _targets(task, joint)
     if limits is not None:
         targets = replace(targets, limits=limits)

@@ -2,8 +2,9 @@
 S ≥ 1 at which a plan within the robot's limits exists, and the line that says so when a task's
 own times admit none.
 
-Stretching every time by S slows a motion that keeps its shape: its velocities fall as 1/S and
-its accelerations as 1/S² (the DMP's time bases follow the duration). Whether a plan within the
+Stretching every time by S — the task's and the formulation's (`hold`, `ramp`, the sigmoid's
+`alpha_h`, τ and τ_x: `time_options`) — slows a motion that keeps its shape: its velocities fall
+as 1/S and its accelerations as 1/S² (to the dt grid's rounding). Whether a plan within the
 limits exists is the feasibility of the QP of `core/limited.py` on the method's initial basis:
 bisection over S finds the smallest, and over the first via's time the earliest that works.
 """
@@ -22,7 +23,7 @@ from .problems import make_dmp, problem_of
 from .reach import Reach
 from .tasks import MAX_STEPS, Task
 
-__all__ = ["smallest_scale", "stretched"]
+__all__ = ["retimed", "smallest_scale", "stretched", "time_options"]
 
 #: The search ends at this scale (a motion 64 times slower holds any sane limit, or none will).
 MAX_SCALE = 64.0
@@ -48,6 +49,29 @@ def stretched(task: Task, scale: float) -> Task:
     return replace(task, duration=n * task.dt, vias=vias)
 
 
+def time_options(task: Task, scale: float, profile: str | None = None, **options) -> dict:
+    """The options of the formulation's times stretched by `scale` as the task's are: `hold`
+    and `ramp` (s) ×S, the sigmoid's steepness `alpha_h` (1/s) /S, τ and τ_x ×S where given
+    (and τ_x where an end at rest held it at `REST_TAU_STEPS` steps); those given override."""
+    config = Config.from_options(profile, **options)
+    out = {"hold": config.hold * scale, "ramp": config.ramp * scale}
+    out["alpha_h"] = config.alpha_h / scale
+    if config.tau is not None:
+        out["tau"] = config.tau * scale
+    tau_x = make_dmp("ilwr", task, config).tau_x  # as planned at scale 1
+    if config.tau_x is not None or tau_x != task.duration / 4:
+        out["tau_x"] = tau_x * scale
+    return out
+
+
+def retimed(task: Task, scale: float, profile: str | None = None, **options) -> tuple[Task, dict]:
+    """The task with every time × `scale` (`stretched`) and the options to plan it with (the
+    given ones and the formulation's times stretched alike: `time_options`)."""
+    if scale == 1.0:
+        return task, dict(options)
+    return stretched(task, scale), options | time_options(task, scale, profile, **options)
+
+
 def smallest_scale(
     task: Task,
     method: str = "alts",
@@ -64,27 +88,31 @@ def smallest_scale(
 
     if method not in METHODS:
         raise TaskError(f"unknown method {method!r}; known: {', '.join(METHODS)}")
-    config = Config.from_options(profile, **(options | {"limits": "plan"}))
+    options = options | {"limits": "plan"}
     bounds = plan_bounds(task.robot, task.joints, velocity_limit, acceleration_limit)
-    return _smallest(task, config, METHODS[method].kind, bounds)
+    return _smallest(task, profile, options, METHODS[method].kind, bounds)
 
 
-def held(task: Task, config: Config, kind: str, dmp, problem, reach: Reach, bounds) -> Reach:
+def held(task: Task, given: tuple, kind: str, dmp, problem, reach: Reach, bounds) -> Reach:
     """The via check's record with J* under the limits in place of J*; LimitsError with the
-    time scale that works where no weights of the basis hold them."""
+    time scale that works where no weights of the basis hold them (`given`: the plan's
+    profile and options)."""
     opt, outside = within_limits(dmp, reach.basis, problem, reach.optimum)
     if outside.any():
-        raise outside_error(task, config, kind, bounds, outside)
+        raise outside_error(task, given, kind, bounds, outside)
     return replace(reach, optimum=opt)
 
 
-def outside_error(task: Task, config: Config, kind: str, bounds, outside) -> LimitsError:
+def outside_error(task: Task, given: tuple, kind: str, bounds, outside) -> LimitsError:
     """The error of a task whose times admit no plan within the limits: which joints, the
-    smallest time scale and the earliest first via time that work."""
+    smallest time scale and the earliest first via time that work. `given` is the plan's
+    (profile, options)."""
+    profile, options = given
+    config = Config.from_options(profile, **options)
     names = [task.joints[d] for d in np.flatnonzero(outside)] if len(outside) > 1 else []
     its = "its" if len(names) == 1 else "their"
     who = f" ({', '.join(names)} cannot keep within {its} limits)" if names else ""
-    scale = _smallest(task, config, kind, bounds)
+    scale = _smallest(task, profile, options, kind, bounds)
     if scale is None:
         how = f"no time scale up to {MAX_SCALE:g} works either: check the limits"
     else:
@@ -113,19 +141,23 @@ def _holds(task: Task, config: Config, kind: str, bounds) -> bool:
         return False
 
 
-def _smallest(task: Task, config: Config, kind: str, bounds) -> float | None:
-    if _holds(task, config, kind, bounds):
+def _smallest(task: Task, profile, options: dict, kind: str, bounds) -> float | None:
+    def holds(s: float) -> bool:
+        t, opts = retimed(task, s, profile, **options)
+        return _holds(t, Config.from_options(profile, **opts), kind, bounds)
+
+    if holds(1.0):
         return 1.0
     lo, hi = 1.0, 1.0
     while True:  # a bracket: doubling until a scale works
         lo, hi = hi, min(2.0 * hi, MAX_SCALE, MAX_STEPS / task.n_steps)
         if hi <= lo:
             return None
-        if _holds(stretched(task, hi), config, kind, bounds):
+        if holds(hi):
             break
     while hi / lo - 1.0 > _REL and round(task.n_steps * hi) - round(task.n_steps * lo) > 1:
         mid = 0.5 * (lo + hi)
-        lo, hi = (lo, mid) if _holds(stretched(task, mid), config, kind, bounds) else (mid, hi)
+        lo, hi = (lo, mid) if holds(mid) else (mid, hi)
     return round(task.n_steps * hi) / task.n_steps  # the scale of the grid it rounds to
 
 

@@ -20,6 +20,7 @@ def _run(capfd, *argv):
 def test_ur5_via_at_0_3_s_warns_of_shoulder_lift_and_strict_exits_3(tmp_path, capfd):
     out = tmp_path / "r.json"
     argv = ["plan", "--urdf", "ur5", "--via", "0.3", "--method", "ilwr-exact", "--json", str(out)]
+    argv += ["--limits", "check"]  # the plan checked only (held to the limits it has none)
     code, _, err = _run(capfd, *argv)
     assert code == 0
     line = next(x for x in err.splitlines() if "shoulder_lift_joint" in x)

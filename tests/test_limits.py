@@ -16,7 +16,7 @@ def _check(task, result, **kw):
 @pytest.fixture(scope="module")
 def ur5_fast():
     task = ap.paper_task("ur5", via=0.3)
-    return task, ap.plan(task, "ilwr-pi2", seed=0, updates=200)
+    return task, ap.plan(task, "ilwr-pi2", seed=0, updates=200, limits="check")
 
 
 def test_ur5_via_at_0_3_s_drives_shoulder_lift_past_its_velocity_limit(ur5_fast):

@@ -148,7 +148,7 @@ def test_a_given_velocity_limit_tightens_the_urdfs_and_never_loosens_it():
     task = ap.paper_task("ur5")
     ok = ap.plan(task, "ilwr-exact", velocity_limit=100.0)
     assert ok.ok and {j.velocity_limit for j in ok.limits.joints} == {3.15, 3.2}
-    slow = ap.plan(task, "ilwr-exact", velocity_limit=0.5)
+    slow = ap.plan(task, "ilwr-exact", velocity_limit=0.5, limits="check")
     over = {j.joint for j in slow.limits.joints if "velocity" in j.exceeded}
     peaks = {j.joint: j.peak_velocity for j in slow.limits.joints}
     assert over == {n for n, p in peaks.items() if p > 0.5} and len(over) >= 2
@@ -158,6 +158,7 @@ def test_a_given_velocity_limit_tightens_the_urdfs_and_never_loosens_it():
 def test_show_prints_the_verdict_and_warnings_of_plan_and_strict_exits_3(tmp_path, capfd):
     out = tmp_path / "r.json"
     plan = ["plan", "--urdf", "ur5", "--via", "0.3", "--method", "ilwr-exact", "--json", out]
+    plan += ["--limits", "check"]
     code, planned, err = _run(capfd, *plan)
     said = _warnings(err)
     assert code == 0 and any("shoulder_lift_joint: |velocity|" in w for w in said)

@@ -16,7 +16,7 @@ from ..core.config import PROFILES, Config
 from ..paper.grid import TASKS
 from ..paper.presets import DEFAULT_VIA_TIME, paper_task
 from ..planner import METHODS, plan
-from ..retime import MAX_SCALE, smallest_scale, stretched
+from ..retime import MAX_SCALE, retimed, smallest_scale
 from ..taskfile import TaskFile, read_task_file
 from ..tasks import Task, make_task, via_pairs
 from ..urdf import load_robot
@@ -217,7 +217,9 @@ def _run(args: argparse.Namespace, data: object) -> int:
         checks.get("acceleration_limit"),
     )
     if args.time_scale is not None:
-        task = _retimed(task, args.time_scale, method, velocity_limit, acceleration_limit, options)
+        task, options = _retimed(
+            task, args.time_scale, method, velocity_limit, acceleration_limit, options
+        )
     _print_task(task)
     if args.task_only:
         return 0
@@ -256,15 +258,19 @@ def _run(args: argparse.Namespace, data: object) -> int:
     return say_verdict(result, args.strict) or code
 
 
-def _retimed(task: Task, text: str, method: str, velocity, acceleration, options) -> Task:
-    """The task stretched by --time-scale S, or by the smallest S that works (auto)."""
+def _retimed(task: Task, text: str, method: str, velocity, acceleration, options: dict):
+    """The task stretched by --time-scale S, or by the smallest S that works (auto), and the
+    options with the formulation's times stretched alike (`retime.retimed`)."""
+    opts = {k: v for k, v in options.items() if k != "profile"}
+    profile = options.get("profile")
     if text.strip().lower() == "auto":
         scale = smallest_scale(
             task,
             method,
             velocity_limit=velocity,
             acceleration_limit=acceleration,
-            **{k: v for k, v in options.items() if k != "limits"},
+            profile=profile,
+            **{k: v for k, v in opts.items() if k != "limits"},
         )
         if scale is None:
             raise UsageError(
@@ -275,14 +281,14 @@ def _retimed(task: Task, text: str, method: str, velocity, acceleration, options
         scale = float(_parse_values(text, "--time-scale")[0])
         if not scale > 0 or "," in text:
             raise UsageError(f"--time-scale: expected a positive number or auto, got {text!r}")
-    out = stretched(task, scale)
+    out, opts = retimed(task, scale, profile, **opts)
     auto = text.strip().lower() == "auto"
     how = " (the smallest at which a plan within the limits exists)" if auto else ""
     print(
         f"time scale {out.duration / task.duration:.4g}{how}: duration {out.duration:g} s"
         + "".join(f", via {v.t:g} s" for v in out.vias)
     )
-    return out
+    return out, opts | ({"profile": profile} if profile else {})
 
 
 def _first(*values: object) -> object:

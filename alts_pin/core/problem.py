@@ -42,8 +42,8 @@ class Bounds:
         """Per signal, (centre, 1 / half-width) per joint, both 0 where it has no limit: the
         used share of a limit is |x − centre| / half-width (a ratio > 1 exceeds it)."""
         finite = np.isfinite(self.lower) & np.isfinite(self.upper) & (self.upper > self.lower)
-        mid = np.where(finite, 0.5 * (self.lower + self.upper), 0.0)
-        half = np.where(finite, 0.5 * (self.upper - self.lower), 1.0)
+        lower, upper = np.where(finite, self.lower, 0.0), np.where(finite, self.upper, 1.0)
+        mid, half = 0.5 * (lower + upper), 0.5 * (upper - lower)
         out = {"q": (mid, np.where(finite, 1.0 / half, 0.0))}
         for name, lim in (("qd", self.velocity), ("qdd", self.acceleration)):
             given = np.isfinite(lim) & (lim > 0)

@@ -230,18 +230,25 @@ class BasisTerm(Term):
         return []
 
 
+#: The share of each limit at which the learners' limit term starts (`LimitTerm.onset`): a
+#: penalty leaves a small violation (≈ the other terms' pull / w), which this margin keeps inside
+#: the limit (UR5, via at 0.45 s: 1.01× the velocity limit from 1.0, within it from 0.98).
+LEARNER_ONSET = 0.98
+
+
+@dataclass(frozen=True)
 class LimitTerm(Term):
-    """w Σ max(0, r − 1)² over every state of each limit's used share r (`Bounds.inverse`:
+    """w Σ max(0, r − onset)² over every state of each limit's used share r (`Bounds.inverse`:
     position, |q̇|, |q̈|), charged as a state cost (q_{j+1}, q̇_{j+1}, q̈_j → step j; q̈_N to step
-    N − 1): exactly 0 while a rollout is within its limits. A hinge, not quadratic: the learners
-    price it, the exact methods hold the limits as inequality constraints (`core/limited.py`)."""
+    N − 1): exactly 0 while a rollout is within `onset` of its limits. A hinge, not quadratic:
+    the learners price it (onset LEARNER_ONSET), the exact methods hold the limits as inequality
+    constraints (`core/limited.py`; onset 1: the term is 0 at their plans)."""
+
+    onset: float = 1.0
 
     name = "limits"
     quadratic = False
     bound = True
-    #: the used share the hinge starts at: below 1, so that what a penalty leaves of a violation
-    #: (≈ the quadratic terms' pull / w) stays inside the limit
-    onset = 0.98
 
     def needs(self, n, targets):
         if targets.limits is None:
