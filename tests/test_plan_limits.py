@@ -158,7 +158,7 @@ def test_the_constrained_optimum_against_an_independent_solver():
     problem = problem_of(task, config, dmp, plan_bounds(task.robot, task.joints, list(cap)))
     basis = dmp.initial_basis(task.n_joints, config.basis)
     opt = optimum(dmp, basis, problem)
-    units, rows, _ = opt.parts
+    units, rows = opt.parts[:2]
     cons = opt.constraints
     wp, null = cons.project(np.zeros_like(opt.w)), cons.null
     total = 0.0

@@ -25,6 +25,8 @@ MARGIN = 1e-7
 #: A used share up to 1 + SLACK holds the limit (the check's rounding, `limits.py`).
 SLACK = 1e-9
 _EPS = 1e-10  # ProxQP's absolute tolerance on the scaled problem
+_NEAR = 0.9  # a row whose share exceeds this joins the QP (constraint generation)
+_ROUNDS = 20  # at most this many rounds; the last holds every row
 _STILL = 1e-9  # a row this short beside the longest (scaled): no weight moves it
 
 
@@ -43,10 +45,13 @@ def used(opt: Optimum, problem: Problem) -> np.ndarray:
     lim = problem.targets.limits
     if lim is None:
         return np.zeros(len(problem.x0))
-    rows = _limit_rows(opt.parts[0], lim)
-    out = np.zeros(len(problem.x0))
+    return _used(_limit_rows(opt.parts, lim), opt.w, len(problem.x0))
+
+
+def _used(rows: list[np.ndarray], w: np.ndarray, d: int) -> np.ndarray:
+    out = np.zeros(d)
     for mat in rows:  # (D, S, 1+P): the used share is |col 0 + cols 1… · w|
-        share = np.abs(mat[..., 0] + np.einsum("dsp,dp->ds", mat[..., 1:], opt.w))
+        share = np.abs(mat[..., 0] + np.einsum("dsp,dp->ds", mat[..., 1:], w))
         out = np.maximum(out, share.max(axis=-1, initial=0.0))
     return out
 
@@ -61,12 +66,12 @@ def within_limits(
         return (opt or optimum(dmp, basis, problem)), np.zeros(len(problem.x0), dtype=bool)
     if opt is None or opt.parts is None:
         opt = optimum(dmp, basis, problem)
-    over = used(opt, problem) > 1.0 + SLACK
+    rows = opt.parts[1]
+    lim_rows = _limit_rows(opt.parts, problem.targets.limits)
+    over = _used(lim_rows, opt.w, len(problem.x0)) > 1.0 + SLACK
     none = np.zeros(len(problem.x0), dtype=bool)
     if not over.any():
         return opt, none
-    units, rows, _ = opt.parts
-    lim_rows = _limit_rows(units, problem.targets.limits)
     cons = opt.constraints
     n_par = rows.shape[-1] - 1
     if cons is not None:
@@ -94,9 +99,18 @@ def _as_limited(opt: Optimum) -> Optimum:
     return Optimum(**{**vars(opt), "kind": "limited"})
 
 
-def _limit_rows(units, lim) -> list[np.ndarray]:
+def _limit_rows(parts: tuple, lim) -> list[np.ndarray]:
     """Each limited signal's used share as an affine map of w, signed: (D, N+1, 1+P) per
-    signal, column 0 at w = 0 (the share is |that|: ≤ 1 holds the limit)."""
+    signal, column 0 at w = 0 (the share is |that|: ≤ 1 holds the limit). Kept in the parts'
+    cache: a plan checks its optimum against the limits up to three times."""
+    units, cache = parts[0], parts[3]
+    key = ("limits", id(lim))
+    if cache.get(key, (None,))[0] is not lim:
+        cache[key] = (lim, _rows_of(units, lim))
+    return cache[key][1]
+
+
+def _rows_of(units, lim) -> list[np.ndarray]:
     out = []
     for name, (mid, k) in lim.inverse().items():
         if not k.any():
@@ -131,17 +145,27 @@ def _qp(rows: np.ndarray, shares: list[np.ndarray], wp: np.ndarray, null: np.nda
     moves = norm > _STILL * max(norm.max(initial=0.0), 1e-300)
     if np.any(np.abs(s_off[~moves]) > 1.0 + SLACK):  # a state no weight moves is outside
         return None
-    z = np.zeros(a.shape[1])
-    if moves.any():
-        k = norm[moves]
-        bound = 1.0 - MARGIN
+    # constraint generation: the QP of the rows near or past their limit at the unconstrained
+    # optimum, then of those its answer leaves near or past theirs too, until it holds all
+    # (then it is the full QP's answer); ~50 of ~1500 rows on UR5: 22 ms → 2 ms per joint
+    y = np.linalg.lstsq(a, -c, rcond=None)[0] * scale  # the unconstrained optimum, scaled
+    active = np.zeros(len(norm), dtype=bool)
+    bound = 1.0 - MARGIN
+    for _ in range(_ROUNDS):
+        share = np.abs(s_off + rows_in @ y)
+        near = moves & ~active & (share > _NEAR)
+        if active.any() and not (moves & (share > 1.0 + SLACK)).any():
+            break
+        active |= near if near.any() else moves
+        k = norm[active]
         res = proxqp.dense.solve(
-            h, g, None, None, rows_in[moves] / k[:, None], (-bound - s_off[moves]) / k,
-            (bound - s_off[moves]) / k, eps_abs=_EPS, eps_rel=0.0, max_iter=10_000,
+            h, g, None, None, rows_in[active] / k[:, None], (-bound - s_off[active]) / k,
+            (bound - s_off[active]) / k, eps_abs=_EPS, eps_rel=0.0, max_iter=10_000,
             verbose=False,
         )  # fmt: skip
-        z = np.asarray(res.x) / scale
-    if not np.isfinite(z).all():
-        return None
+        y = np.asarray(res.x)
+        if not np.isfinite(y).all():
+            return None
+    z = y / scale
     held = np.abs(s_off + s_rows @ z).max() <= 1.0 + SLACK
     return wp + null @ z if held else None

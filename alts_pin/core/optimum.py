@@ -45,8 +45,8 @@ class Optimum:
     # minimum under the limits, some of them active (`core/limited.py`)
     kind: str = "optimum"
     gradient_norm: float | None = None  # |∇J| where it is a local optimum
-    # what it was solved from (the unit rollouts, residual rows and blocks): a solve under the
-    # limits reuses them
+    # what it was solved from (the unit rollouts, residual rows and blocks, and a cache of what
+    # a solve under the limits derives from them): such a solve reuses them
     parts: tuple | None = field(default=None, repr=False, compare=False)
 
 
@@ -66,13 +66,14 @@ def optimum(dmp: DMP, basis: Basis, problem: Problem) -> Optimum:
         cons = Constraints.of(affine_of(units, held, dmp.dt), held)
     w, lam = _solve(rows, cons)
     w = np.where((problem.scale != 0)[:, None], w, 0.0)  # no forcing: w has no effect, take 0
-    return priced(problem, space, n, (units, rows, blocks), w, lam, cons)
+    return priced(problem, space, n, (units, rows, blocks, {}), w, lam, cons)
 
 
 def priced(problem: Problem, space: Space, n: int, parts: tuple, w, lam, cons) -> Optimum:
     """The optimum record of the weights w (D, P): the cost per term and joint from the
-    residual rows of `parts` (unit rollouts, rows, blocks), the via errors."""
-    units, rows, blocks = parts
+    residual rows of `parts` (unit rollouts, rows, blocks, a cache of what is derived from
+    them), the via errors."""
+    units, rows, blocks, _ = parts
     cost, tg = problem.cost, problem.targets
     r = rows[..., 0] + np.einsum("drp,dp->dr", rows[..., 1:], w)  # (D, R) residuals at w*
     per_term = {t.name: 0.0 for t in cost.priced if t.quadratic}
