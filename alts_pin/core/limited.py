@@ -27,6 +27,7 @@ SLACK = 1e-9
 _EPS = 1e-10  # ProxQP's absolute tolerance on the scaled problem
 _NEAR = 0.9  # a row whose share exceeds this joins the QP (constraint generation)
 _ROUNDS = 20  # at most this many rounds; the last holds every row
+_ITER, _ITER_IN = 100, 30  # ProxQP's outer and inner iteration budgets
 _STILL = 1e-9  # a row this short beside the longest (scaled): no weight moves it
 
 
@@ -158,12 +159,20 @@ def _qp(rows: np.ndarray, shares: list[np.ndarray], wp: np.ndarray, null: np.nda
             break
         active |= near if near.any() else moves
         k = norm[active]
-        res = proxqp.dense.solve(
-            h, g, None, None, rows_in[active] / k[:, None], (-bound - s_off[active]) / k,
-            (bound - s_off[active]) / k, eps_abs=_EPS, eps_rel=0.0, max_iter=10_000,
-            verbose=False,
-        )  # fmt: skip
-        y = np.asarray(res.x)
+        qp = proxqp.dense.QP(len(g), 0, int(active.sum()))
+        qp.settings.eps_abs, qp.settings.eps_rel = _EPS, 0.0
+        # bounded work: on a problem with no feasible point ProxQP's default budget (10,000
+        # outer × 1,500 inner iterations) ran for minutes without declaring it infeasible; a
+        # feasible one takes ~25 (10 outer) here, so one that does not converge in the budget
+        # counts as infeasible (a time scale's search then errs on the long side)
+        qp.settings.max_iter, qp.settings.max_iter_in = _ITER, _ITER_IN
+        qp.settings.verbose = False
+        qp.init(h, g, None, None, rows_in[active] / k[:, None], (-bound - s_off[active]) / k,
+                (bound - s_off[active]) / k)  # fmt: skip
+        qp.solve()
+        if qp.results.info.status != proxqp.QPSolverOutput.PROXQP_SOLVED:
+            return None  # infeasible (or beyond the budget: then the time scale's search says)
+        y = np.asarray(qp.results.x)
         if not np.isfinite(y).all():
             return None
     z = y / scale
