@@ -16,7 +16,14 @@ from alts_pin.urdfgen import planar_urdf
 # A two-joint arm (±π, 2 rad/s): from 0 to (2.5, 1) in 1 s through (3.1, 0.2) at 0.5 s, q1
 # overshoots its upper limit while running 4× its velocity limit.
 START, GOAL, VIA = "0,0", "2.5,1", "3.1,0.2"
-FAST = ["--method", "ilwr-exact", "--duration", "1"]
+FAST = [
+    "--method",
+    "ilwr-exact",
+    "--duration",
+    "1",
+    "--limits",
+    "check",
+]  # the verdict of plans as made
 
 
 def _run(capfd, *argv):
@@ -136,7 +143,9 @@ def test_example_robot_data_arms_without_velocity_limits(name, start, goal, unve
     from _robots import erd_urdf_path
 
     argv = ["plan", "--urdf", erd_urdf_path(name), "--start", start, "--goal", goal, *FAST]
-    argv[-1] = "10"  # 10 s: within the Bravo's 0.5 rad/s where it has a limit
+    argv[argv.index("--duration") + 1] = (
+        "10"  # 10 s: within the Bravo's 0.5 rad/s where it has a limit
+    )
     code, out, err = _run(capfd, *argv, "--strict")
     assert code == 3 and f"unverified, no velocity limit known ({unverified})" in out
     assert len(_warnings(err)) == unverified.count(",") + 1
