@@ -63,7 +63,8 @@ def within_limits(
     """The optimum on `basis` under the problem's limits (`Targets.limits`), and the joints
     (D,) bool for which no weights hold them. `opt` is the unconstrained optimum where solved;
     it comes back unchanged (the same object) when it holds every limit or there are none."""
-    if problem.targets.limits is None:
+    if problem.targets.limits is None or not problem.cost.quadratic:
+        # no limits, or a cost the QP does not hold (task-space landmarks: checked after only)
         return (opt or optimum(dmp, basis, problem)), np.zeros(len(problem.x0), dtype=bool)
     if opt is None or opt.parts is None:
         opt = optimum(dmp, basis, problem)
