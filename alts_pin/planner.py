@@ -129,6 +129,8 @@ def plan(
         dmp = make_dmp(m.kind, task, config)
         checks.check_grid(task, dmp)
         bounds = plan_bounds(task.robot, task.joints, velocity_limit, acceleration_limit)
+        if any(v.space == "task" for v in task.vias):  # landmarks: the limits checked only
+            bounds = None
         onset = 1.0 if m.solver == "exact" else LEARNER_ONSET  # a penalty's margin
         problem = problem_of(task, config, dmp, bounds, onset)
         # a task in task space: its joint-space twin (the landmarks' IK), start and comparison
