@@ -102,14 +102,16 @@ def test_a_via_the_basis_cannot_reach_is_said_before_planning_with_the_latest_ti
     robot = ap.load_robot("scara")
     joints = ("q1", "q2", "q3")
     late = ap.make_task(robot, [0, 0, 0], [0.7, 1.2, 0.1], [(4.9, [0.3, 0.6, 0.2])], joints=joints)
-    res = ap.plan(late, "ilwr-exact")
+    res = ap.plan(late, "ilwr-exact", limits="check")  # the reach warning, not the limits
     (said,) = [w for w in res.warnings if w.startswith("via at 4.9 s: the basis cannot")]
     latest = float(said.split("via time that works is ")[1].split(" s")[0])
     assert 4.5 < latest < 4.9
     moved = ap.make_task(
         robot, [0, 0, 0], [0.7, 1.2, 0.1], [(latest, [0.3, 0.6, 0.2])], joints=joints
     )
-    assert not any("cannot reach" in w for w in ap.plan(moved, "ilwr-exact").warnings)
+    assert not any(
+        "cannot reach" in w for w in ap.plan(moved, "ilwr-exact", limits="check").warnings
+    )
     with pytest.raises(ap.TaskError, match="holds still"):
         ap.plan(ap.make_task(robot, [0, 0, 0], [0.7, 1.2, 0.1], [(4.99, [0.3, 0.6, 0.2])],
                              joints=joints), "ilwr-exact")  # fmt: skip
