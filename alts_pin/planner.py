@@ -11,7 +11,7 @@ from typing import Literal
 import numpy as np
 from threadpoolctl import threadpool_limits
 
-from . import arguments, checks
+from . import arguments, checks, retime
 from . import demo as demo_mod
 from .core import exact
 from .core.alts import BasisLearning, evaluate, learn
@@ -21,9 +21,12 @@ from .core.dmp import DMP, demo_derivatives, fit_weights, minimum_jerk, target_f
 from .core.gauss_newton import local_optimum
 from .core.landmark import log3
 from .core.learner import Space, policy_phi
+from .core.limited import OutsideLimits, within_limits
 from .core.optimum import optimum
 from .core.problem import Learned, Problem, Targets
+from .core.terms import LEARNER_ONSET
 from .errors import ConfigError, TaskError
+from .limits import plan_bounds
 from .problems import joint_space_twin, make_dmp, points_of, problem_of, scale_of
 from .reach import Reach, check_vias
 from .result import (
@@ -128,7 +131,11 @@ def plan(
         dmp = make_dmp(m.kind, task, config)
         checks.check_grid(task, dmp)
         checks.check_points_clear(task)
-        problem = problem_of(task, config, dmp)
+        bounds = plan_bounds(task.robot, task.joints, velocity_limit, acceleration_limit)
+        if any(v.space == "task" for v in task.vias) or task.obstacles:
+            bounds = None  # a cost the QP cannot hold (landmarks, clearance): limits checked
+        onset = 1.0 if m.solver == "exact" else LEARNER_ONSET  # a penalty's margin
+        problem = problem_of(task, config, dmp, bounds, onset)
         # a task in task space: its joint-space twin (the landmarks' IK), start and comparison
         twin = None if problem.cost.quadratic else problem_of(joint_space_twin(task), config, dmp)
         warnings = _unreachable_vias(task, problem.scale)
@@ -141,6 +148,8 @@ def plan(
         )
         reach = check_vias(task, dmp, twin or problem, basis, tol, points_of(task), said)
         warnings += reach.warnings
+        if twin is None and problem.targets.limits is not None:  # J* under the limits
+            reach = retime.held(task, (profile, options), m.kind, dmp, problem, reach, bounds)
         demo_q, w = _imitate(dmp, task, basis, demo, config)
         start = None  # the learners' start where it is the local reference
         if twin is not None and m.solver != "exact":
@@ -149,7 +158,7 @@ def plan(
             w = reach.optimum.w
             if problem.cost.weight("clearance") > 0:
                 # with obstacles they start from the local reference: from the joint-space plan,
-                # which runs through them, exploration alone ended 15-58 % above it (§15)
+                # which runs through them, exploration alone ended 15-58 % above it (§16)
                 start = local_reference(dmp, basis, problem, twin, reach.optimum)
                 w = start.w
         rng = np.random.default_rng(seed)
@@ -166,7 +175,12 @@ def plan(
                 if twin is None
                 else local_reference(dmp, basis, problem, twin, reach.optimum)
             )
-            out = exact.solve(dmp, problem, basis, w, config, rng, m.basis_learning, known=known)
+            try:
+                out = exact.solve(dmp, problem, basis, w, config, rng, m.basis_learning, known)
+            except OutsideLimits:  # the searched basis and the initial one both failed
+                raise retime.outside_error(
+                    task, (profile, options), m.kind, bounds, np.ones(1, bool)
+                ) from None
         else:
             tick = None if progress is None else lambda u: progress(u, config.updates)
             out = learn(dmp, problem, basis, w, config, rng, m.dual, m.basis_learning, tick)
@@ -236,6 +250,8 @@ def certificate(
             if twin is None
             else local_reference(dmp, out.basis, problem, twin)
         )
+    if twin is None:  # the reference under the limits where the plan is held to them
+        opt = within_limits(dmp, out.basis, problem, opt)[0]
     basis_term = opt.terms.get("basis", 0.0)
     lower = bound(dmp, problem).total + basis_term
     cost = float(out.final.total[0])

@@ -16,7 +16,14 @@ from alts_pin.urdfgen import planar_urdf
 # A two-joint arm (±π, 2 rad/s): from 0 to (2.5, 1) in 1 s through (3.1, 0.2) at 0.5 s, q1
 # overshoots its upper limit while running 4× its velocity limit.
 START, GOAL, VIA = "0,0", "2.5,1", "3.1,0.2"
-FAST = ["--method", "ilwr-exact", "--duration", "1"]
+FAST = [
+    "--method",
+    "ilwr-exact",
+    "--duration",
+    "1",
+    "--limits",
+    "check",
+]  # the verdict of plans as made
 
 
 def _run(capfd, *argv):
@@ -136,7 +143,9 @@ def test_example_robot_data_arms_without_velocity_limits(name, start, goal, unve
     from _robots import erd_urdf_path
 
     argv = ["plan", "--urdf", erd_urdf_path(name), "--start", start, "--goal", goal, *FAST]
-    argv[-1] = "10"  # 10 s: within the Bravo's 0.5 rad/s where it has a limit
+    argv[argv.index("--duration") + 1] = (
+        "10"  # 10 s: within the Bravo's 0.5 rad/s where it has a limit
+    )
     code, out, err = _run(capfd, *argv, "--strict")
     assert code == 3 and f"unverified, no velocity limit known ({unverified})" in out
     assert len(_warnings(err)) == unverified.count(",") + 1
@@ -148,7 +157,7 @@ def test_a_given_velocity_limit_tightens_the_urdfs_and_never_loosens_it():
     task = ap.paper_task("ur5")
     ok = ap.plan(task, "ilwr-exact", velocity_limit=100.0)
     assert ok.ok and {j.velocity_limit for j in ok.limits.joints} == {3.15, 3.2}
-    slow = ap.plan(task, "ilwr-exact", velocity_limit=0.5)
+    slow = ap.plan(task, "ilwr-exact", velocity_limit=0.5, limits="check")
     over = {j.joint for j in slow.limits.joints if "velocity" in j.exceeded}
     peaks = {j.joint: j.peak_velocity for j in slow.limits.joints}
     assert over == {n for n, p in peaks.items() if p > 0.5} and len(over) >= 2
@@ -158,6 +167,7 @@ def test_a_given_velocity_limit_tightens_the_urdfs_and_never_loosens_it():
 def test_show_prints_the_verdict_and_warnings_of_plan_and_strict_exits_3(tmp_path, capfd):
     out = tmp_path / "r.json"
     plan = ["plan", "--urdf", "ur5", "--via", "0.3", "--method", "ilwr-exact", "--json", out]
+    plan += ["--limits", "check"]
     code, planned, err = _run(capfd, *plan)
     said = _warnings(err)
     assert code == 0 and any("shoulder_lift_joint: |velocity|" in w for w in said)

@@ -10,7 +10,7 @@ import numpy as np
 from ..errors import ConfigError
 
 #: The cost's terms that have a weight option `weight_NAME` (`--set weight.NAME=…`).
-TERM_NAMES = ("acceleration", "jerk", "forcing", "via", "terminal", "basis")
+TERM_NAMES = ("acceleration", "jerk", "forcing", "via", "terminal", "basis", "limits")
 
 
 @dataclass(frozen=True)
@@ -67,12 +67,18 @@ class Config:
     weight_via: float = 1e10  # w Σ (q_m − v)² of soft vias, eq. (31)'s 1e10
     weight_terminal: float = 1e3  # w (q̇_N² + (q_N − g)²) of a soft end, eq. (31)'s 1e3
     weight_basis: float = 0.1  # w Σ |G_t|², eq. (31)'s basis term (a constant of the basis)
+    # w Σ max(0, r − 1)² of each limit's used share r at every state: the learners' limit term
+    # where the plan holds the limits (docs/algorithm.md §15); 0 with limits="check"
+    weight_limits: float = 1e8
+    # "plan": the plan is held to the robot's limits (the exact methods: a QP; the learners: the
+    # limit term); "check": the limits are checked after planning only, as the paper's protocol
+    limits: str = "plan"
     # task-space vias (landmarks): per m² and per rad²; None: weight_via in units consistent
     # with a joint via's (docs/algorithm.md §14)
     weight_landmark: float | None = None
     weight_orientation: float | None = None
     # with obstacles: w Σ_steps Σ_pairs max(0, margin − d)² per m², d the signed distances of
-    # the links' capsules to the obstacles and each other at a coarse set of steps (§15)
+    # the links' capsules to the obstacles and each other at a coarse set of steps (§16)
     weight_clearance: float = 1e9
     clearance_margin: float = 0.03  # m
 
@@ -162,6 +168,7 @@ EQ31 = {
     "vias": "soft",
     "rest": False,
     "weight_forcing": 1.0,
+    "limits": "check",
 }
 
 #: Named sets of options. "eq31": the learners of the default profile on the paper's formulation
@@ -206,6 +213,7 @@ LEGACY = {
     "weight_clearance": 1e9,
     "clearance_margin": 0.03,
     "spread": 0.1,
+    "weight_limits": 1e8,  # (limits="check" there: the weight prices nothing)
 }
 
 _CHOICES = {
@@ -213,6 +221,7 @@ _CHOICES = {
     "gating": ("ramp", "sigmoid"),
     "goal_system": ("min-jerk", "step"),
     "vias": ("exact", "soft"),
+    "limits": ("plan", "check"),
 }
 
 
