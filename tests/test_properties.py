@@ -52,7 +52,9 @@ def test_every_method_plans_a_finite_trajectory_from_the_start(start, goal, via,
     idx = robot.joint_indices(joints)
     pts = [_inside(robot, np.r_[u, 0.5])[idx] for u in (start, goal, via)]
     task = ap.make_task(robot, pts[0], pts[1], [(t_via, pts[2])], joints=joints, cartesian=False)
-    res = ap.plan(task, method, seed=0, updates=6, rollouts=6, reuse=3, elites=3)
+    # any points at any via time: many admit no plan within the limits (tests/test_plan_limits.py
+    # says so); what is tested here is the integration, so the limits are only checked
+    res = ap.plan(task, method, seed=0, updates=6, rollouts=6, reuse=3, elites=3, limits="check")
     assert np.isfinite(res.q).all() and np.isfinite(res.qd).all() and np.isfinite(res.qdd).all()
     np.testing.assert_array_equal(res.q[0], task.start)
     assert np.isfinite(res.cost.total) and res.cost.total > 0

@@ -152,7 +152,10 @@ def _qp(rows: np.ndarray, shares: list[np.ndarray], wp: np.ndarray, null: np.nda
     # (then it is the full QP's answer); ~50 of ~1500 rows on UR5: 22 ms → 2 ms per joint
     y = np.linalg.lstsq(a, -c, rcond=None)[0] * scale  # the unconstrained optimum, scaled
     active = np.zeros(len(norm), dtype=bool)
-    bound = 1.0 - MARGIN
+    # a state no weight moves on a limit (a start, via or goal there: IK puts points on limits)
+    # leaves its neighbours no room for the margin; then the QP holds the limit itself
+    pinned = np.any(np.abs(s_off[~moves]) > 1.0 - MARGIN)
+    bound = 1.0 if pinned else 1.0 - MARGIN
     for _ in range(_ROUNDS):
         share = np.abs(s_off + rows_in @ y)
         near = moves & ~active & (share > _NEAR)
