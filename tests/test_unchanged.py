@@ -22,6 +22,13 @@ A change that is meant to move results re-records it (`.venv/bin/python tests/te
   the profile `eq31`'s now (keys `eq31/robot/method`), unchanged — eq. (31) written as a sum of
   terms prices every rollout bit for bit as before; the new default profile (rest-to-rest
   formulation, exact vias, shaped exploration) records its own under `default/`.
+- issue 15 (landmarks in task space): every digest unchanged (what serves coupled costs only
+  is off on a cost that separates).
+- issue 16 (limits held by default, `limits="plan"`): `paper/` and `eq31/` (limits checked)
+  unchanged, LWR-PI² unchanged; the default iLWR learners move to rounding amplified by
+  learning, their plans within limits as before: SCARA ≤ 5e-8 rad (cost 2e-10 relative),
+  UR5 ≤ 3.5e-4 rad (4e-7), planar10 ≤ 1.7e-3 rad (6e-5); with `limits="check"` they are
+  bitwise issue 15's, and so are the sweeps (`paper/grid.py` plans them with limits checked).
 """
 
 import hashlib

@@ -228,6 +228,10 @@ def make_grid(
         raise SweepError("give the number of kernels with basis_counts (--basis-counts)")
     if quick and "updates" not in options:
         options["updates"] = QUICK_UPDATES
+    # the paper's experiment measures each method against the optimum of its formulation: the
+    # limits are checked, not held (the paper's tasks are within them at their via times,
+    # tests/test_limits.py; a small basis on two vias admits no plan within them at any time)
+    options.setdefault("limits", "check")
     config = Config.from_options(**options)  # validates every option here, not in a worker
     if seeds is None:
         seeds = QUICK_SEEDS[task] if quick else 30
