@@ -16,27 +16,21 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .terms import Term
+from .terms import AtSteps
 
 Distances = Callable[[np.ndarray], np.ndarray]
 Evaluate = Callable[[np.ndarray], tuple[np.ndarray, np.ndarray]]
 
 
 @dataclass(frozen=True)
-class Clearance(Term):
+class Clearance(AtSteps):
     """The penalty at steps `at` (S,) below `margin` (m), `weight` per m²."""
 
-    at: np.ndarray = field(default_factory=lambda: np.zeros(0, int))
     margin: float = 0.03
     distances: Distances | None = field(default=None, repr=False, compare=False)
     evaluate: Evaluate | None = field(default=None, repr=False, compare=False)
 
     name = "clearance"
-    separable = False
-    quadratic = False
-
-    def needs(self, n, targets):
-        return {"q": np.asarray(self.at)}
 
     def _per_via(self, q: np.ndarray) -> np.ndarray:
         """The penalty of each checked step, (…, S), of planned-joint values q (…, D, S)."""
@@ -44,24 +38,6 @@ class Clearance(Term):
         flat = np.moveaxis(q, -1, -2).reshape(-1, d)  # (… · S, D): one batch for the library
         short = np.maximum(self.margin - self.distances(flat), 0.0)
         return self.weight * np.einsum("bp,bp->b", short, short).reshape(*lead, s)
-
-    def step_costs(self, sig, n, targets):
-        q = sig.full("q")[..., np.asarray(self.at)]
-        out = np.zeros((*q.shape[:-2], 1, n))  # one row: a coupled term has no joint of its own
-        out[..., 0, np.asarray(self.at) - 1] = self._per_via(q)
-        return out
-
-    def steps(self, sig, targets):
-        per = self._per_via(sig.get("q", self.at))
-        out = np.zeros((per.shape[0], sig.n))
-        out[:, np.asarray(self.at) - 1] = per
-        return out
-
-    def joints(self, sig, targets):
-        raise TypeError("clearance couples the joints: it has no per-joint value")
-
-    def residuals(self, n, targets):
-        return []
 
     def gauss_newton(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Weighted residuals r (A,) and their Jacobian in q (A, D, S) at the planned joints'

@@ -18,19 +18,18 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .terms import Term
+from .terms import AtSteps
 
 Pose = Callable[[np.ndarray], tuple[np.ndarray, np.ndarray]]
 Jacobian = Callable[[np.ndarray], tuple[np.ndarray, np.ndarray]]
 
 
 @dataclass(frozen=True)
-class Landmark(Term):
+class Landmark(AtSteps):
     """Landmarks at steps `at` (V,): positions (V, 3) and rotations (V, 3, 3) (NaN: position
     only); `weight` per m², `rotation_weight` per rad², both times each landmark's `scales`
     (V,) (a via's own weight; None: 1)."""
 
-    at: np.ndarray = field(default_factory=lambda: np.zeros(0, int))
     scales: np.ndarray | None = None
     positions: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))
     rotations: np.ndarray = field(default_factory=lambda: np.zeros((0, 3, 3)))
@@ -39,16 +38,11 @@ class Landmark(Term):
     jacobian: Jacobian | None = field(default=None, repr=False, compare=False)
 
     name = "landmark"
-    separable = False
-    quadratic = False
 
     @property
     def oriented(self) -> np.ndarray:
         """Which landmarks have an orientation, (V,)."""
         return ~np.isnan(self.rotations[:, 0, 0])
-
-    def needs(self, n, targets):
-        return {"q": np.asarray(self.at)}
 
     def errors(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Position errors (…, V, 3) (m) and rotation errors log₃(R*ᵀR) (…, V, 3) (rad) of the
@@ -70,24 +64,6 @@ class Landmark(Term):
         p, log = self.errors(q)
         cost = self.weight * (p * p).sum(-1) + self.rotation_weight * (log * log).sum(-1)
         return cost if self.scales is None else cost * self.scales
-
-    def step_costs(self, sig, n, targets):
-        q = sig.full("q")[..., np.asarray(self.at)]
-        out = np.zeros((*q.shape[:-2], 1, n))  # one row: a coupled term has no joint of its own
-        out[..., 0, np.asarray(self.at) - 1] = self._per_via(q)
-        return out
-
-    def steps(self, sig, targets):
-        per = self._per_via(sig.get("q", self.at))
-        out = np.zeros((per.shape[0], sig.n))
-        out[:, np.asarray(self.at) - 1] = per
-        return out
-
-    def joints(self, sig, targets):
-        raise TypeError("a landmark couples the joints: it has no per-joint value")
-
-    def residuals(self, n, targets):
-        return []
 
     def gauss_newton(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Weighted residuals r (R,) and their Jacobian in q (R, D, V) at the planned joints'

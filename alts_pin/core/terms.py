@@ -17,7 +17,7 @@ change (eq. 15). Eq. (31) is `cost.eq31`: acceleration + forcing + via + termina
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -73,6 +73,42 @@ class Term:
     def residuals(self, n: int, targets: Targets) -> list[Residual]:
         """Its least-squares rows (quadratic terms); a constraint's rows are unweighted."""
         raise NotImplementedError
+
+
+@dataclass(frozen=True)
+class AtSteps(Term):
+    """A term that couples the joints, read on the configurations at steps `at` (S,), each
+    step's value charged to the step before it; a kind gives its value per step (`_per_via`)."""
+
+    at: np.ndarray = field(default_factory=lambda: np.zeros(0, int))
+
+    separable = False
+    quadratic = False
+
+    def _per_via(self, q: np.ndarray) -> np.ndarray:
+        """Its value at each of the steps, (…, S), of planned-joint values q (…, D, S)."""
+        raise NotImplementedError
+
+    def needs(self, n, targets):
+        return {"q": np.asarray(self.at)}
+
+    def step_costs(self, sig, n, targets):
+        q = sig.full("q")[..., np.asarray(self.at)]
+        out = np.zeros((*q.shape[:-2], 1, n))  # one row: a coupled term has no joint of its own
+        out[..., 0, np.asarray(self.at) - 1] = self._per_via(q)
+        return out
+
+    def steps(self, sig, targets):
+        per = self._per_via(sig.get("q", self.at))
+        out = np.zeros((per.shape[0], sig.n))
+        out[:, np.asarray(self.at) - 1] = per
+        return out
+
+    def joints(self, sig, targets):
+        raise TypeError(f"{self.name} couples the joints: it has no per-joint value")
+
+    def residuals(self, n, targets):
+        return []
 
 
 class Acceleration(Term):
