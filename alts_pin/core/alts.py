@@ -28,20 +28,28 @@ SETTLED = 0.01  # the policy is within 1 % of its branch's best: it has converge
 _POINTS = 800  # at most this many (s, a_f) points per joint go into k-means and EM-GMM
 RELINEARISE = 25  # a coupled cost's exploration is shaped anew every this many updates
 
-__all__ = ["BasisLearning", "evaluate", "learn", "learn_basis", "policy_phi"]
+__all__ = ["BasisLearning", "evaluate", "integrated", "learn", "learn_basis", "policy_phi"]
+
+
+def integrated(dmp: DMP, space: Space, problem: Problem, phi: np.ndarray) -> Signals:
+    """The full rollouts of basis values φ (K, D, N+1) as the cost's terms read them."""
+    f = dmp.forcing(phi, problem.scale)
+    drive = f if problem.drive is None else f + problem.drive
+    q, qd, qdd = dmp.integrate(problem.x0, problem.goal, drive)
+    return Signals(
+        dmp.n_steps, dmp.dt, trajectories={"q": q, "qd": qd, "qdd": qdd, "f": f},
+        rows_sq=space.rows_sq,
+    )  # fmt: skip
 
 
 def evaluate(dmp: DMP, space: Space, problem: Problem, phi: np.ndarray) -> Rollouts:
     """Rollouts of basis values φ (K, D, N+1) and their cost per term (Algorithm 4)."""
-    f = dmp.forcing(phi, problem.scale)
-    drive = f if problem.drive is None else f + problem.drive
-    q, qd, qdd = dmp.integrate(problem.x0, problem.goal, drive)
-    sig = Signals(
-        dmp.n_steps, dmp.dt, trajectories={"q": q, "qd": qd, "qdd": qdd, "f": f},
-        rows_sq=space.rows_sq,
-    )  # fmt: skip
+    sig = integrated(dmp, space, problem, phi)
+    t = sig.trajectories
     terms = problem.cost.step_costs(sig, problem.targets)
-    return Rollouts(phi, q, qd, qdd, f, cost_mod.per_step(terms), cost_mod.totals(terms))
+    return Rollouts(
+        phi, t["q"], t["qd"], t["qdd"], t["f"], cost_mod.per_step(terms), cost_mod.totals(terms)
+    )
 
 
 def learn(

@@ -34,7 +34,7 @@ from .dmp import DMP
 from .learner import Space, policy_phi
 from .limited import OutsideLimits, within_limits
 from .optimum import Optimum, affine_of, optimum
-from .problem import BasisTrial, Learned, Problem, Rollouts, Signals, Targets
+from .problem import BasisTrial, Learned, Problem, Rollouts, Targets
 from .response import constraints_of
 
 STEPS = 15  # BFGS steps at most (each: one gradient batch and one to three solves)
@@ -230,19 +230,15 @@ def _costs_at(dmp, problem, stack: np.ndarray, w: np.ndarray, lam) -> np.ndarray
     c, d, _ = stack.shape
     basis, wide = _basis(stack.reshape(c * d, -1)), _wide(problem, c)
     space = Space.of(dmp, basis, dual=False)
-    # evaluate's rollout, priced once here per joint (evaluate sums over the joints)
-    f = dmp.forcing(policy_phi(space, np.tile(w, (c, 1))), wide.scale)
-    drive = f if wide.drive is None else f + wide.drive
-    q, qd, qdd = dmp.integrate(wide.x0, wide.goal, drive)
-    sig = Signals(
-        dmp.n_steps, dmp.dt, trajectories={"q": q, "qd": qd, "qdd": qdd, "f": f},
-        rows_sq=space.rows_sq,
-    )  # fmt: skip
+    # evaluate's rollout, priced here per joint (evaluate sums over the joints)
+    phi = policy_phi(space, np.tile(w, (c, 1)))
+    sig = alts.integrated(dmp, space, wide, phi)
     terms = wide.cost.step_costs(sig, wide.targets)
     out = sum(v[0].sum(axis=-1) for v in terms.values())
     if lam is not None:
         held = wide.cost.constraint_rows(dmp.n_steps, wide.targets)
-        rollout = Rollouts(policy_phi(space, np.tile(w, (c, 1))), q, qd, qdd, f, None, {})
+        t = sig.trajectories
+        rollout = Rollouts(phi, t["q"], t["qd"], t["qdd"], t["f"], None, {})
         r = np.concatenate(
             [_held(affine_of(rollout, [h], dmp.dt), h) for h in held], axis=1
         )  # (C·D, R)
