@@ -75,26 +75,21 @@ def ensure(log=print) -> dict[str, str | None]:
 
 def round_(target_s: float) -> dict:
     """One timing round in the peer interpreter: peer_timing.py's JSON, or {"error": reason}."""
-    env = dict(os.environ, OMP_NUM_THREADS="1", OPENBLAS_NUM_THREADS="1", MKL_NUM_THREADS="1")
-    cmd = [str(_python()), str(HERE / "peer_timing.py"), "--target-s", str(target_s)]
-    try:
-        p = subprocess.run(cmd, capture_output=True, text=True, timeout=600, env=env)
-    except (OSError, subprocess.TimeoutExpired) as exc:
-        return {"error": f"{type(exc).__name__}: {exc}"}
-    if p.returncode != 0:
-        tail = (p.stderr.strip().splitlines() or [f"exit code {p.returncode}"])[-1]
-        return {"error": tail[:200]}
-    return json.loads(p.stdout)
+    return _peer_json("peer_timing.py", ["--target-s", str(target_s)])
 
 
 def splines(tasks: list[dict], repeats: int) -> dict:
     """peer_spline.py's JSON for `tasks` in the peer interpreter, or {"error": reason}."""
+    return _peer_json("peer_spline.py", ["--repeats", str(repeats)], json.dumps(tasks))
+
+
+def _peer_json(script: str, args: list[str], stdin: str | None = None) -> dict:
+    """The JSON a peer script prints, run in the peer interpreter on one thread, or
+    {"error": reason} (the interpreter missing, a timeout, a failure's last line)."""
     env = dict(os.environ, OMP_NUM_THREADS="1", OPENBLAS_NUM_THREADS="1", MKL_NUM_THREADS="1")
-    cmd = [str(_python()), str(HERE / "peer_spline.py"), "--repeats", str(repeats)]
+    cmd = [str(_python()), str(HERE / script), *args]
     try:
-        p = subprocess.run(
-            cmd, input=json.dumps(tasks), capture_output=True, text=True, timeout=600, env=env
-        )
+        p = subprocess.run(cmd, input=stdin, capture_output=True, text=True, timeout=600, env=env)
     except (OSError, subprocess.TimeoutExpired) as exc:
         return {"error": f"{type(exc).__name__}: {exc}"}
     if p.returncode != 0:
